@@ -1,0 +1,141 @@
+"""The ideal-model plant (50)-(52): the paper's robot with its DC motors, by scipy.
+
+State s = (x, y, θ, v1, v2, I1, I2) in m, m, rad, m/s, rad/s, A. Dynamics (notes §1):
+
+    q̇ = R(q) v,   m v̇1 = (τ1 + τ2)/P,   I0 v̇2 = (E/P)(τ1 − τ2),   τi = ni KNi Ii,
+    Li İi = Vi − Ri Ii − Kai ωi,   (ω1, ω2) = (n/P)(v1 + E v2, v1 − E v2).
+
+The reference plant that validates the controller independently of MuJoCo: the law runs
+either continuously (evaluated inside the ODE right-hand side) or sampled at a rate with
+a zero-order hold, the plant integrated by ``solve_ivp`` (DOP853) at tight tolerances.
+Voltages are clipped to ±supply before they reach the motors.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from nh_mj.core.controller import ControlStep, FuController
+from nh_mj.core.params import PlantParams
+
+
+class DivergenceError(RuntimeError):
+    """The closed loop left the region where its numbers mean anything."""
+
+
+@dataclass(frozen=True)
+class IdealPlant:
+    """The true plant's parameters and supply limit (V); inf means no limit."""
+
+    params: PlantParams
+    supply: float = math.inf
+
+    def __post_init__(self) -> None:
+        if any(mp.L <= 0.0 for mp in self.params.motors):
+            raise ValueError("the ideal plant integrates L dI/dt: inductance L must be > 0")
+
+    def motor_speed(self, v: tuple[float, float]) -> tuple[float, float]:
+        """Motor-shaft speeds ω (rad/s) of the body velocity v = (v1, v2)."""
+        r = self.params.robot
+        m1, m2 = self.params.motors
+        return (m1.gear * (v[0] + r.E * v[1]) / r.P, m2.gear * (v[0] - r.E * v[1]) / r.P)
+
+    def rhs(self, s: np.ndarray, V: tuple[float, float]) -> np.ndarray:
+        """ṡ at state s under terminal voltages V (clipped to the supply)."""
+        r = self.params.robot
+        m1, m2 = self.params.motors
+        _, _, th, v1, v2, I1, I2 = s
+        w1, w2 = self.motor_speed((v1, v2))
+        Vc1 = min(max(V[0], -self.supply), self.supply)
+        Vc2 = min(max(V[1], -self.supply), self.supply)
+        tau1, tau2 = m1.gear * m1.KN * I1, m2.gear * m2.KN * I2
+        return np.array([
+            -math.sin(th) * v1, math.cos(th) * v1, v2,
+            (tau1 + tau2) / (r.P * r.m), r.E * (tau1 - tau2) / (r.P * r.I0),
+            (Vc1 - m1.R * I1 - m1.Ka * w1) / m1.L, (Vc2 - m2.R * I2 - m2.Ka * w2) / m2.L])
+
+
+@dataclass(frozen=True)
+class ClosedLoopRun:
+    """Samples of a closed-loop run: the controller's records and the plant states."""
+
+    steps: list[ControlStep]
+    states: np.ndarray  # (N, 7) plant state at each record's time
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.array([st.t for st in self.steps])
+
+    def signal(self, name: str) -> np.ndarray:
+        """A ControlStep field over the run as an array, e.g. ``signal("e")``."""
+        return np.array([getattr(st, name) for st in self.steps])
+
+
+def initial_state(q0: tuple[float, float, float],
+                  v0: tuple[float, float] = (0.0, 0.0),
+                  I0: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    return np.array([*q0, *v0, *I0], dtype=float)
+
+
+def _measure(plant: IdealPlant, controller: FuController, t: float,
+             s: np.ndarray) -> ControlStep:
+    q, v, current = (s[0], s[1], s[2]), (s[3], s[4]), (s[5], s[6])
+    return controller.evaluate(t, q, v, current, plant.motor_speed(v))
+
+
+def simulate(plant: IdealPlant, controller: FuController, s0: np.ndarray, duration: float,
+             control_rate: float | None = 1000.0, record_rate: float = 1000.0,
+             rtol: float = 1e-10, atol: float = 1e-12,
+             on_step: Callable[[ControlStep], None] | None = None) -> ClosedLoopRun:
+    """Run the closed loop for ``duration`` s from state ``s0``.
+
+    ``control_rate`` (Hz): the law is evaluated at t = k/rate and its voltage held
+    (zero-order hold); None runs it continuously inside the ODE. Records are taken at the
+    control instants, or at ``record_rate`` for the continuous law.
+    Raises DivergenceError if the state becomes non-finite or |q| exceeds 1e3 m.
+    """
+    rate = control_rate if control_rate is not None else record_rate
+    n = round(duration * rate)
+    times = [k / rate for k in range(n + 1)]
+    steps: list[ControlStep] = []
+    states = np.empty((n + 1, 7))
+    s = np.array(s0, dtype=float)
+    if control_rate is None:
+        def f(t: float, y: np.ndarray) -> np.ndarray:
+            return plant.rhs(y, _measure(plant, controller, t, y).V)
+
+        sol = solve_ivp(f, (0.0, times[-1]), s, method="DOP853", t_eval=times,
+                        rtol=rtol, atol=atol)
+        if not sol.success:
+            raise DivergenceError(f"ideal plant: solve_ivp failed: {sol.message}")
+        for k, t in enumerate(times):
+            states[k] = sol.y[:, k]
+            steps.append(_measure(plant, controller, t, sol.y[:, k]))
+        _check(states[-1], times[-1])
+        return ClosedLoopRun(steps=steps, states=states)
+    for k, t in enumerate(times):
+        _check(s, t)
+        step = _measure(plant, controller, t, s)
+        steps.append(step)
+        states[k] = s
+        if on_step is not None:
+            on_step(step)
+        if k == n:
+            break
+        sol = solve_ivp(lambda _t, y, V=step.V: plant.rhs(y, V), (t, times[k + 1]), s,
+                        method="DOP853", rtol=rtol, atol=atol)
+        if not sol.success:
+            raise DivergenceError(f"ideal plant: solve_ivp failed at t = {t:.4f} s: "
+                                  f"{sol.message}")
+        s = sol.y[:, -1]
+    return ClosedLoopRun(steps=steps, states=states)
+
+
+def _check(s: np.ndarray, t: float) -> None:
+    if not np.all(np.isfinite(s)) or abs(s[0]) > 1e3 or abs(s[1]) > 1e3:
+        raise DivergenceError(f"ideal plant diverged at t = {t:.4f} s (state {s})")

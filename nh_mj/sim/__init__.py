@@ -1,0 +1,1 @@
+"""Simulation: the MJCF robot, the DC-motor engine plugin, the dm_control task."""
