@@ -1,0 +1,245 @@
+"""The shipped MJCF robot: loading it, its nominal plant parameters, and reading its state.
+
+Frames and conventions (the paper's, see ``models/diffdrive/diffdrive.xml``): the world
+frame has z up; q = (x, y, θ) is the pose of O, the midpoint of the wheel axle and origin
+of the chassis body; the robot's forward direction is its local +y axis, world
+(−sin θ, cos θ); wheel 1 is at local x = +E, wheel 2 at x = −E; a positive wheel joint
+velocity rolls the robot forward. v = (v1, v2) = (forward speed of O in m/s, yaw rate in
+rad/s). SI units throughout.
+
+Everything here reads the compiled ``mujoco.MjModel`` / ``mujoco.MjData``; no physical value
+is typed a second time.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from nh_mj.core.params import MotorParams, PlantParams, RobotParams
+from nh_mj.sim import dcmotor
+
+# importing the simulator guarantees the plugin is registered, entry point or not
+dcmotor.load()
+
+# models/ of the repository (checkout, editable install), or the copy a regular install
+# ships inside the package (see setup.py)
+_PACKAGE = Path(__file__).resolve().parents[1]
+MODEL_DIR = next((d for d in (_PACKAGE.parent / "models" / "diffdrive",
+                              _PACKAGE / "models" / "diffdrive") if d.is_dir()),
+                 _PACKAGE.parent / "models" / "diffdrive")
+SCENE_PATH = MODEL_DIR / "scene.xml"
+
+CHASSIS = "chassis"
+WHEELS = ("wheel1", "wheel2")  # body names, and the names of their hinge joints
+WHEEL_GEOMS = ("wheel1_collision", "wheel2_collision")
+MOTORS = ("motor1", "motor2")  # actuator names; motor i drives wheel i
+
+# tolerance on the model's geometry conventions (m, or relative for inertias)
+_GEOMETRY_TOL = 1e-9
+
+
+def load_model(path: str | Path = SCENE_PATH) -> mujoco.MjModel:
+    """Compile an MJCF file (default: the shipped scene) into an ``MjModel``."""
+    return mujoco.MjModel.from_xml_path(str(path))
+
+
+def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
+    index = mujoco.mj_name2id(model, obj, name)
+    if index < 0:
+        raise ValueError(f"the model has no {obj.name.removeprefix('mjOBJ_').lower()} {name!r}")
+    return index
+
+
+def _world_inertia(model: mujoco.MjModel, data: mujoco.MjData, body: int) -> np.ndarray:
+    """Rotational inertia (kg·m², world axes, about the body's CoM) from ``data.ximat``."""
+    rot = data.ximat[body].reshape(3, 3)
+    return rot @ np.diag(model.body_inertia[body]) @ rot.T
+
+
+def wheel_spin_inertia(model: mujoco.MjModel, wheel: int) -> float:
+    """Jw (kg·m²) of wheel index 0 or 1: everything that spins with the wheel joint.
+
+    The wheel body's inertia about its hinge axis, plus the joint's armature, plus the
+    armature of every actuator on that joint reflected by gear² (the motor rotor).
+    """
+    body = _id(model, mujoco.mjtObj.mjOBJ_BODY, WHEELS[wheel])
+    joint = _id(model, mujoco.mjtObj.mjOBJ_JOINT, WHEELS[wheel])
+    iquat = model.body_iquat[body]
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, iquat)
+    rot = rot.reshape(3, 3)
+    axis = model.jnt_axis[joint]  # in the wheel body frame
+    spin = float(axis @ rot @ np.diag(model.body_inertia[body]) @ rot.T @ axis)
+    dof = model.jnt_dofadr[joint]
+    on_joint = (model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT) & (
+        model.actuator_trnid[:, 0] == joint)
+    rotor = float(np.sum(model.actuator_armature[on_joint]
+                         * model.actuator_gear[on_joint, 0] ** 2))
+    return spin + float(model.dof_armature[dof]) + rotor
+
+
+def wheel_radius(model: mujoco.MjModel) -> float:
+    """P (m): rolling radius of the wheels' collision geoms (cylinder or ellipsoid)."""
+    radii = []
+    for name in WHEEL_GEOMS:
+        geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        size = model.geom_size[geom]
+        if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            radii.append(float(size[0]))
+        elif model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+            if abs(size[1] - size[2]) > _GEOMETRY_TOL:
+                raise ValueError(f"{name}: ellipsoid is not round in its rolling plane: {size}")
+            radii.append(float(size[1]))
+        else:
+            raise ValueError(f"{name}: wheel geom must be a cylinder or an ellipsoid")
+    if abs(radii[0] - radii[1]) > _GEOMETRY_TOL:
+        raise ValueError(f"the two wheels differ in radius: {radii}")
+    return radii[0]
+
+
+def half_axle(model: mujoco.MjModel) -> float:
+    """E (m): distance from O to each wheel centre, along the chassis x axis.
+
+    Raises ValueError unless wheel 1 is at (+E, 0, 0) and wheel 2 at (−E, 0, 0) in the
+    chassis frame, the paper's geometry.
+    """
+    chassis = _id(model, mujoco.mjtObj.mjOBJ_BODY, CHASSIS)
+    positions = []
+    for name in WHEELS:
+        body = _id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if model.body_parentid[body] != chassis:
+            raise ValueError(f"wheel body {name!r} must be a child of {CHASSIS!r}")
+        positions.append(model.body_pos[body].copy())
+    E = float(positions[0][0])
+    expected = np.array([[E, 0.0, 0.0], [-E, 0.0, 0.0]])
+    if not E > 0 or np.max(np.abs(np.array(positions) - expected)) > _GEOMETRY_TOL:
+        raise ValueError(f"wheels must sit at (+E, 0, 0) and (-E, 0, 0): {positions}")
+    return E
+
+
+def motor_params(model: mujoco.MjModel, motor: int) -> MotorParams:
+    """MotorParams of motor index 0 or 1, from its plugin config and its actuator's gear."""
+    actuator = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, MOTORS[motor])
+    cfg = dcmotor.config(model, actuator)
+    return MotorParams(L=cfg["L"], R=cfg["R"], Ka=cfg["Ka"], KN=cfg["KN"],
+                       gear=float(model.actuator_gear[actuator, 0]))
+
+
+def _reference_pose(model: mujoco.MjModel) -> tuple[mujoco.MjData, int]:
+    """Kinematics with the chassis level at the origin, heading 0; returns (data, chassis id)."""
+    chassis = _id(model, mujoco.mjtObj.mjOBJ_BODY, CHASSIS)
+    data = mujoco.MjData(model)
+    qadr, _ = _root_address(model)
+    data.qpos[qadr:qadr + 7] = [0, 0, 0, 1, 0, 0, 0]
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    return data, chassis
+
+
+def com_offset(model: mujoco.MjModel) -> np.ndarray:
+    """Centre of mass of the whole robot relative to O, in the chassis frame (m).
+
+    Zero for the shipped model. The paper's reduced model has no Coriolis terms, which holds
+    only when this is zero: a nonzero offset (e.g. an off-centre payload) is a model error.
+    """
+    data, chassis = _reference_pose(model)
+    return data.subtree_com[chassis] - data.xpos[chassis]
+
+
+def robot_params(model: mujoco.MjModel) -> RobotParams:
+    """RobotParams (effective m, I0 about O, P, E) of the compiled model.
+
+    m = total mass + 2 Jw/P², I0 = total yaw inertia about O + 2 Jw E²/P², with Jw from
+    :func:`wheel_spin_inertia` (both wheels must have the same Jw). Computed at the
+    reference pose (chassis level); see :func:`com_offset` for the one assumption of the
+    paper's model these numbers cannot carry.
+    """
+    data, chassis = _reference_pose(model)
+    bodies = [b for b in range(model.nbody) if _in_subtree(model, b, chassis)]
+    mass = float(model.body_subtreemass[chassis])
+    yaw = sum(_world_inertia(model, data, b)[2, 2]
+              + model.body_mass[b] * float(np.sum((data.xipos[b, :2] - data.xpos[chassis, :2])**2))
+              for b in bodies)
+    P, E = wheel_radius(model), half_axle(model)
+    spins = [wheel_spin_inertia(model, w) for w in range(2)]
+    if abs(spins[0] - spins[1]) > _GEOMETRY_TOL * max(spins):
+        raise ValueError(f"the two wheels differ in spin inertia: {spins}")
+    Jw = spins[0]
+    return RobotParams(m=mass + 2 * Jw / P**2, I0=float(yaw) + 2 * Jw * E**2 / P**2, P=P, E=E)
+
+
+def _in_subtree(model: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = model.body_parentid[body]
+    return False
+
+
+def plant_params(model: mujoco.MjModel) -> PlantParams:
+    """The controller's nominal PlantParams, derived from the compiled model."""
+    return PlantParams(robot=robot_params(model),
+                       motors=(motor_params(model, 0), motor_params(model, 1)))
+
+
+# ---------------------------------------------------------------- state read-out
+
+def _root_address(model: mujoco.MjModel) -> tuple[int, int]:
+    """(qpos address, qvel address) of the chassis free joint."""
+    joint = model.body_jntadr[_id(model, mujoco.mjtObj.mjOBJ_BODY, CHASSIS)]
+    return int(model.jnt_qposadr[joint]), int(model.jnt_dofadr[joint])
+
+
+def _chassis_rotation(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Chassis orientation (3×3, columns = local axes in world) from qpos, not from xmat,
+    so it is current right after ``mj_step`` (xmat then lags one step behind)."""
+    qadr, _ = _root_address(model)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, data.qpos[qadr + 3:qadr + 7])
+    return rot.reshape(3, 3)
+
+
+def pose(model: mujoco.MjModel, data: mujoco.MjData, theta_ref: float | None = None
+         ) -> np.ndarray:
+    """q = (x, y, θ) of O in the world frame (m, m, rad), from ``data.qpos``.
+
+    θ is the heading of the robot's forward axis, θ = atan2(−f_x, f_y) with f the chassis
+    +y axis in world; it lies in (−π, π], or, given ``theta_ref``, is the 2π-representative
+    nearest to it (pass the previous θ to get a continuous heading).
+    """
+    qadr, _ = _root_address(model)
+    forward = _chassis_rotation(model, data)[:, 1]
+    theta = float(np.arctan2(-forward[0], forward[1]))
+    if theta_ref is not None:
+        theta = theta_ref + float(np.remainder(theta - theta_ref + np.pi, 2 * np.pi) - np.pi)
+    return np.array([data.qpos[qadr], data.qpos[qadr + 1], theta])
+
+
+def body_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s), from ``data.qvel``."""
+    _, vadr = _root_address(model)
+    rot = _chassis_rotation(model, data)
+    linear = data.qvel[vadr:vadr + 3]           # world frame, velocity of O
+    angular = rot @ data.qvel[vadr + 3:vadr + 6]  # local frame -> world
+    return np.array([float(linear @ rot[:, 1]), float(angular[2])])
+
+
+def lateral_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Velocity of O along the axle (m/s): the nonholonomic constraint says it is zero."""
+    _, vadr = _root_address(model)
+    return float(data.qvel[vadr:vadr + 3] @ _chassis_rotation(model, data)[:, 0])
+
+
+def wheel_speeds(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Joint speeds (rad/s) of wheel 1 and wheel 2; positive rolls forward."""
+    return np.array([data.qvel[model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, w)]]
+                     for w in WHEELS])
+
+
+def motor_currents(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Armature currents (A) of motor 1 and motor 2 (see :func:`nh_mj.sim.dcmotor.currents`)."""
+    return dcmotor.currents(model, data,
+                            [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in MOTORS])
