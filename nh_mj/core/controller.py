@@ -70,7 +70,8 @@ class ControlStep:
     Units: t s; q, qd (m, m, rad); e = q − qd (θ error wrapped to (−π, π]); x, xd, y the
     chained state, reference and error (rad, m, m); u, ud, u_star chained velocities
     (rad/s, m/s); eps = u − u*; I, I_star, zeta = I − I* (A); I_star_dot (A/s); V the
-    commanded terminal voltages (V); omega the measured motor-shaft speeds (rad/s);
+    terminal voltages the law asks (V); V_applied the same clipped to the supply (what the
+    motor driver can apply); omega the measured motor-shaft speeds (rad/s);
     lyapunov = (V2, V1, V_eps, V_zeta, Vf) with V2 = y1²/2, V1 = γ YᵀPY,
     V_eps = εᵀD3ε/2, V_zeta = ζᵀLζ/2, Vf their sum (45).
     """
@@ -91,6 +92,7 @@ class ControlStep:
     I_star_dot: Vec2
     zeta: Vec2
     V: Vec2
+    V_applied: Vec2
     omega: Vec2
     lyapunov: tuple[float, float, float, float, float]
 
@@ -99,12 +101,15 @@ class FuController:
     """The law of Fu et al. for one robot model, reference and set of gains.
 
     ``plant`` is the controller's model of the robot (nominal, or deliberately wrong);
-    the true plant is whatever the simulator integrates.
+    the true plant is whatever the simulator integrates. ``supply`` (V) is the motor
+    driver's limit: the law itself is not changed by it (the paper's law has no
+    saturation), only V_applied is clipped.
     """
 
     def __init__(self, plant: PlantParams, reference: Reference,
-                 gains: ControllerGains = ControllerGains()) -> None:
+                 gains: ControllerGains = ControllerGains(), supply: float = math.inf) -> None:
         self.plant = plant
+        self.supply = supply
         self.reference = reference
         self.gains = gains
         band = reference.band
@@ -214,7 +219,10 @@ class FuController:
             e=(x - qd[0], y - qd[1], th - qd[2] - wrap),
             x=(x1, x2, x3), xd=xd, y=(y1, y2, y3), u=(u1, u2), ud=ud, u_star=(u1s, u2s),
             eps=(e1, e2), I=(I1, I2), I_star=(Is1, Is2), I_star_dot=(Isd1, Isd2),
-            zeta=(z1, z2), V=(V1, V2), omega=(omega[0], omega[1]),
+            zeta=(z1, z2), V=(V1, V2),
+            V_applied=(min(max(V1, -self.supply), self.supply),
+                       min(max(V2, -self.supply), self.supply)),
+            omega=(omega[0], omega[1]),
             lyapunov=(lyap_y1, lyap_Y, lyap_eps, lyap_zeta,
                       lyap_y1 + lyap_Y + lyap_eps + lyap_zeta))
 

@@ -14,7 +14,7 @@ x3d' = x2d u1d, x2d' = u2d, u2d = v1d − x3d u1d. Derivatives up to üd are exa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -224,9 +224,15 @@ class Reference:
 
     curve: Ellipse
     band: HeadingBand
+    _last: list = field(default_factory=lambda: [None, None], compare=False, repr=False)
 
     def sample(self, t: float) -> RefSample:
-        return self.curve.sample(t)
+        """The reference at t (s). The last sample is kept: a control step asks for the
+        same instant more than once (the law, the task's reward)."""
+        last = self._last
+        if last[0] != t:
+            last[0], last[1] = t, self.curve.sample(t)
+        return last[1]
 
 
 def make_reference(curve: Curve, D: float | None = None, T: float | None = None,

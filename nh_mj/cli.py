@@ -1,0 +1,166 @@
+"""The ``nh-mj`` command: argument parsing, messages and exit codes, nothing else.
+
+Exit codes: 0 success; 1 the run diverged or a ``--check`` bound failed; 2 bad input
+(the message names the file, the key and the fix); 130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _fail(message: str, code: int) -> int:
+    print(f"nh-mj: error: {message}", file=sys.stderr)
+    return code
+
+
+def _scenario_files(directory: Path) -> list[Path]:
+    return sorted(directory.glob("*.yaml"))
+
+
+def _resolve_scenario_arg(arg: str) -> Path:
+    """A scenario path, or the name of a shipped scenario (``fu2018_circle``)."""
+    from nh_mj.runner import SCENARIO_DIR
+
+    path = Path(arg)
+    if not path.exists() and not path.suffix and (SCENARIO_DIR / f"{arg}.yaml").is_file():
+        return SCENARIO_DIR / f"{arg}.yaml"
+    return path
+
+
+def cmd_list(_args: argparse.Namespace) -> int:
+    from nh_mj.io.scenario import ScenarioError, load_scenario
+    from nh_mj.runner import SCENARIO_DIR
+
+    for path in _scenario_files(SCENARIO_DIR):
+        try:
+            description = load_scenario(path)[0].description
+        except ScenarioError as exc:
+            description = f"(invalid: {exc})"
+        print(f"{path.stem:<24} {description}")
+    return EXIT_OK
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from nh_mj.io.scenario import ScenarioError, load_scenario
+
+    status = EXIT_OK
+    for arg in args.scenario:
+        path = _resolve_scenario_arg(arg)
+        try:
+            load_scenario(path)
+        except ScenarioError as exc:
+            print(f"nh-mj: error: {exc}", file=sys.stderr)
+            status = EXIT_USAGE
+        else:
+            print(f"{path}: ok")
+    return status
+
+
+def cmd_schema(_args: argparse.Namespace) -> int:
+    from nh_mj.io.scenario import Scenario
+
+    print(json.dumps(Scenario.model_json_schema(), indent=2, ensure_ascii=False))
+    return EXIT_OK
+
+
+def _print_summary(result) -> None:
+    if result.metrics is not None:
+        rows = [*result.metrics.rows(),
+                ("electrical energy", f"{result.energy:.3f} J"),
+                ("real-time factor", f"{result.real_time_factor:.1f}x")]
+        width = max(len(k) for k, _ in rows)
+        for key, value in rows:
+            print(f"  {key:<{width}}  {value}")
+    for c in result.checks:
+        mark = "ok  " if c.passed else "FAIL"
+        print(f"  [{mark}] {c.name}: {c.value:.3e} (bound {c.bound:.3e})")
+    print(f"  run folder: {result.out_dir}")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from nh_mj.io.rerun_view import mcap_to_rrd, resolve_run_path, view
+
+    try:
+        mcap = resolve_run_path(args.run)
+    except FileNotFoundError as exc:
+        return _fail(f"{args.run}: {exc}; give a run folder (with run.mcap) or an .mcap file",
+                     EXIT_USAGE)
+    if args.save is not None:
+        mcap_to_rrd(mcap, args.save)
+        print(f"{mcap} -> {args.save}")
+        return EXIT_OK
+    view(mcap)
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from nh_mj.core.lmi import LMIInfeasibleError
+    from nh_mj.io.scenario import ScenarioError, load_scenario
+    from nh_mj.runner import run_scenario
+
+    path = _resolve_scenario_arg(args.scenario)
+    try:
+        scenario, source = load_scenario(path)
+    except ScenarioError as exc:
+        return _fail(str(exc), EXIT_USAGE)
+    out_dir = args.out if args.out is not None else Path("runs") / path.stem
+    print(f"nh-mj: {path}: {scenario.description}")
+    try:
+        result = run_scenario(scenario, source, out_dir, progress=not args.quiet,
+                              log=not args.no_log)
+    except LMIInfeasibleError as exc:
+        return _fail(f"{path}: controller.lmi: {exc}", EXIT_USAGE)
+    except KeyboardInterrupt:
+        return _fail(f"interrupted; the run so far is in {out_dir}", EXIT_INTERRUPTED)
+    _print_summary(result)
+    if result.status != "completed":
+        return _fail(f"{path}: {result.status}: {result.message}; the run so far is in "
+                     f"{out_dir}", EXIT_FAILED)
+    if args.check and not all(c.passed for c in result.checks):
+        failed = "; ".join(f"{c.name} = {c.value:.3e} > {c.bound:.3e}"
+                           for c in result.checks if not c.passed)
+        return _fail(f"{path}: expect: {failed}", EXIT_FAILED)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="nh-mj", description="MuJoCo testbed for the actuator-level tracking controller "
+        "of Fu et al. (IEEE TSMC 2018).")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="run a scenario headless into a run folder")
+    p.add_argument("scenario", help="a scenario YAML file, or the name of a shipped one")
+    p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario name>)")
+    p.add_argument("--check", action="store_true",
+                   help="exit 1 unless the scenario's expect: bounds hold")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("view", help="open a run in the Rerun viewer, or save it as .rrd")
+    p.add_argument("run", help="a run folder (with run.mcap) or an .mcap file")
+    p.add_argument("--save", type=Path, metavar="OUT.rrd",
+                   help="write the Rerun recording instead of opening a viewer (headless)")
+    p.set_defaults(func=cmd_view)
+    p = sub.add_parser("list", help="list the shipped scenarios")
+    p.set_defaults(func=cmd_list)
+    p = sub.add_parser("validate", help="check scenario files without running them")
+    p.add_argument("scenario", nargs="+")
+    p.set_defaults(func=cmd_validate)
+    p = sub.add_parser("schema", help="print the scenario schema (JSON Schema)")
+    p.set_defaults(func=cmd_schema)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,535 @@
+"""The MCAP log of one run: every control step, the poses and paths, events and frames.
+
+Layout of a ``run.mcap`` (all times are *simulation* time, never wall-clock time):
+
+- every message's ``log_time`` and ``publish_time`` are ``round(t · 1e9)`` ns of sim time,
+  non-decreasing through the file; the Foxglove ``timestamp`` fields carry the same value;
+- ``/signals`` (schema ``nh_mj.ControlStep``, the project's own, built here from the fields
+  of :class:`~nh_mj.core.controller.ControlStep`): one message per control step. ``t`` is a
+  ``double`` and every tuple field a ``repeated double`` of the same name (``q`` → ``q``,
+  ``I_star`` → ``I_star``, …): Foxglove plots ``/signals.e[0]``, Rerun's lenses turn a
+  repeated field into one ``Scalars`` row with one series per element, and a field added to
+  ``ControlStep`` appears in the log with no change here. Doubles round-trip bit for bit;
+- ``/robot/pose``, ``/reference/pose`` (``foxglove.PoseInFrame``, frame ``world``, every
+  ``pose_period`` = 10 ms of sim time by default: the signals already hold q and qd at every
+  step): the measured pose q and the reference pose qd, z = 0, yaw θ about +z;
+- ``/robot/path``, ``/reference/path`` (``foxglove.PosesInFrame``, frame ``world``): the path
+  so far, sampled and published every ``path_period`` s of sim time, decimated by 2 whenever
+  it exceeds ``max_path_poses`` so that a message stays bounded;
+- ``/events`` (``foxglove.Log``): events and warnings, including why a run ended early;
+- ``/camera`` (``foxglove.CompressedImage``): camera frames;
+- metadata records: whatever the caller passes (scenario as given and as resolved,
+  :func:`run_metadata`), and ``run_end`` written on close (status, steps, end time);
+- attachments: whatever the caller passes (the MJCF).
+
+The file is chunked and zstd-compressed; the summary (schemas, channels, statistics, chunk,
+attachment and metadata indexes) is written on close. Each finished chunk is flushed to the
+OS at once, so a hard-killed process leaves every chunk but the one being filled readable
+(``read_steps(path, recover=True)``, ``rerun mcap convert --recover``). On an exception or
+Ctrl-C inside ``with RunLog(...)`` the file is finalised before the exception propagates.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import struct
+import subprocess
+import typing
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, fields
+from importlib import metadata as importlib_metadata
+from operator import attrgetter
+from pathlib import Path
+from types import TracebackType
+
+from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+from foxglove_schemas_protobuf.Log_pb2 import Log
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+from google.protobuf.message import Message
+from google.protobuf.timestamp_pb2 import Timestamp
+from mcap.exceptions import EndOfFile
+from mcap.reader import make_reader
+from mcap.records import Channel, McapRecord, Schema
+from mcap.records import Message as McapMessage
+from mcap.stream_reader import StreamReader
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.decoder import DecoderFactory
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from nh_mj import __version__
+from nh_mj.core.controller import ControlStep
+
+WORLD_FRAME = "world"
+SIGNALS_TOPIC = "/signals"
+ROBOT_POSE_TOPIC = "/robot/pose"
+REFERENCE_POSE_TOPIC = "/reference/pose"
+ROBOT_PATH_TOPIC = "/robot/path"
+REFERENCE_PATH_TOPIC = "/reference/path"
+EVENTS_TOPIC = "/events"
+CAMERA_TOPIC = "/camera"
+SIGNALS_SCHEMA = "nh_mj.ControlStep"
+LOG_NAME = "nh-mj"
+
+DEFAULT_CHUNK_SIZE = 256 * 1024
+"""Uncompressed bytes per chunk (about 500 steps, 0.5 s at 1 kHz): what a kill can lose."""
+
+_LEVELS = {"debug": Log.DEBUG, "info": Log.INFO, "warning": Log.WARNING,
+           "error": Log.ERROR, "fatal": Log.FATAL}
+
+
+# --- The signal schema, derived from ControlStep ------------------------------------------
+
+@dataclass(frozen=True)
+class SignalField:
+    """One field of ControlStep: its name and its length (None for a scalar such as t)."""
+
+    name: str
+    size: int | None
+
+
+def _signal_fields() -> tuple[SignalField, ...]:
+    hints = typing.get_type_hints(ControlStep)
+    out = []
+    for f in fields(ControlStep):
+        hint = hints[f.name]
+        if hint is float:
+            out.append(SignalField(f.name, None))
+        elif typing.get_origin(hint) is tuple and all(a is float for a in typing.get_args(hint)):
+            out.append(SignalField(f.name, len(typing.get_args(hint))))
+        else:
+            raise TypeError(f"ControlStep.{f.name}: only float and tuple[float, ...] can be "
+                            f"logged, got {hint}")
+    return tuple(out)
+
+
+SIGNAL_FIELDS: tuple[SignalField, ...] = _signal_fields()
+"""The fields of ControlStep in declaration order: the one definition of the logged signals."""
+
+
+def _signals_message_class() -> type[Message]:
+    """The protobuf class ``nh_mj.ControlStep``: double t, repeated double for each tuple."""
+    fdp = descriptor_pb2.FileDescriptorProto(name="nh_mj/control_step.proto",
+                                             package="nh_mj", syntax="proto3")
+    msg = fdp.message_type.add(name=SIGNALS_SCHEMA.rsplit(".", 1)[1])
+    F = descriptor_pb2.FieldDescriptorProto
+    for number, sf in enumerate(SIGNAL_FIELDS, start=1):
+        if sf.size is None:  # proto3 `optional`: t = 0 is written too, as encode_step does
+            msg.oneof_decl.add(name=f"_{sf.name}")
+            msg.field.add(name=sf.name, number=number, type=F.TYPE_DOUBLE,
+                          label=F.LABEL_OPTIONAL, proto3_optional=True,
+                          oneof_index=len(msg.oneof_decl) - 1)
+        else:
+            msg.field.add(name=sf.name, number=number, type=F.TYPE_DOUBLE,
+                          label=F.LABEL_REPEATED)
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(fdp)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(SIGNALS_SCHEMA))
+
+
+SignalsMessage = _signals_message_class()
+
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while n >= 0x80:
+        out.append((n & 0x7F) | 0x80)
+        n >>= 7
+    out.append(n)
+    return bytes(out)
+
+
+def _make_encoder() -> typing.Callable[[ControlStep], bytes]:
+    """A fast encoder of ``nh_mj.ControlStep``: one ``struct.pack`` per record.
+
+    It writes exactly what ``SignalsMessage(...).SerializeToString()`` writes (fields in
+    number order, t always present, repeated doubles packed), at a third of the cost.
+    """
+    fmt, headers = "<", []
+    for number, sf in enumerate(SIGNAL_FIELDS, start=1):
+        if sf.size is None:
+            header = _varint(number << 3 | 1)  # wire type 1: 64-bit
+            fmt += f"{len(header)}sd"
+        else:
+            header = _varint(number << 3 | 2) + _varint(8 * sf.size)  # wire type 2: packed
+            fmt += f"{len(header)}s{sf.size}d"
+        headers.append(header)
+    packer = struct.Struct(fmt).pack
+    scalar = [sf.size is None for sf in SIGNAL_FIELDS]
+    get_all = attrgetter(*(sf.name for sf in SIGNAL_FIELDS))
+
+    def encode(step: ControlStep) -> bytes:
+        args: list = []
+        for header, is_scalar, value in zip(headers, scalar, get_all(step), strict=True):
+            args.append(header)
+            if is_scalar:
+                args.append(value)
+            else:
+                args.extend(value)
+        return packer(*args)
+
+    return encode
+
+
+encode_step = _make_encoder()
+"""The serialized ``nh_mj.ControlStep`` message of one record (same names, same values)."""
+
+
+def message_to_step(msg: Message) -> ControlStep:
+    """The record back from a decoded ``nh_mj.ControlStep`` message (any class of that schema).
+
+    Raises ValueError if a repeated field does not have its ControlStep length.
+    """
+    values = {}
+    for sf in SIGNAL_FIELDS:
+        value = getattr(msg, sf.name)
+        if sf.size is None:
+            values[sf.name] = float(value)
+        elif len(value) != sf.size:
+            raise ValueError(f"{SIGNALS_SCHEMA}.{sf.name}: {len(value)} values, expected "
+                             f"{sf.size}")
+        else:
+            values[sf.name] = tuple(value)
+    return ControlStep(**values)
+
+
+# --- Small helpers --------------------------------------------------------------------------
+
+def sim_time_ns(t: float) -> int:
+    """Simulation time t (s) as integer nanoseconds, the log's only clock."""
+    return round(t * 1e9)
+
+
+def _stamp(t_ns: int) -> Timestamp:
+    return Timestamp(seconds=t_ns // 1_000_000_000, nanos=t_ns % 1_000_000_000)
+
+
+def _set_pose(pose: Pose, q: tuple[float, float, float]) -> None:
+    """Planar pose q = (x, y, θ) (m, m, rad) as a 3D pose: z = 0, yaw θ about +z."""
+    half = 0.5 * q[2]
+    pose.position.x, pose.position.y, pose.position.z = q[0], q[1], 0.0
+    pose.orientation.x, pose.orientation.y = 0.0, 0.0
+    pose.orientation.z, pose.orientation.w = math.sin(half), math.cos(half)
+
+
+def _pose_in_frame(t_ns: int, q: tuple[float, float, float]) -> PoseInFrame:
+    msg = PoseInFrame(timestamp=_stamp(t_ns), frame_id=WORLD_FRAME)
+    _set_pose(msg.pose, q)
+    return msg
+
+
+class _Every:
+    """Decides whether data at t_ns is due, for data kept every ``period_ns`` of sim time."""
+
+    def __init__(self, period: float) -> None:
+        self.period_ns = max(sim_time_ns(period), 1)
+        self.next_ns = 0
+
+    def due(self, t_ns: int) -> bool:
+        """True (and the next due time moved on) if t_ns has reached the next due time."""
+        if t_ns < self.next_ns:
+            return False
+        self.next_ns = t_ns + self.period_ns
+        return True
+
+
+class _Path:
+    """A path so far in frame world, at most ``max_poses`` long.
+
+    When full, every other pose is dropped (the caller then samples it half as often), so
+    the path keeps covering the whole run at a coarser resolution.
+    """
+
+    def __init__(self, max_poses: int) -> None:
+        self.max_poses = max_poses
+        self.msg = PosesInFrame(frame_id=WORLD_FRAME)
+
+    def append(self, t_ns: int, q: tuple[float, float, float]) -> bool:
+        """Add the pose q; True if the path was decimated to make room for it."""
+        decimated = len(self.msg.poses) >= self.max_poses
+        if decimated:
+            del self.msg.poses[1::2]
+        _set_pose(self.msg.poses.add(), q)
+        self.msg.timestamp.CopyFrom(_stamp(t_ns))
+        return decimated
+
+
+def _git_revision(cwd: Path) -> dict[str, str]:
+    """``git_revision`` and ``git_dirty`` of the checkout holding cwd; {} outside git."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True,
+                              check=True, timeout=10).stdout.strip()
+    try:
+        revision = git("rev-parse", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"git_revision": revision, "git_dirty": str(dirty).lower()}
+
+
+def _version(dist: str) -> str:
+    try:
+        return importlib_metadata.version(dist)
+    except importlib_metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def run_metadata() -> dict[str, dict[str, str]]:
+    """The ``versions`` metadata record: nh-mj, mujoco, dm-control, numpy, python, git.
+
+    nh-mj's version is the package's own (it need not be installed); the git revision and
+    whether tracked files differ from it are those of the checkout holding this package,
+    left out when there is none (an installed wheel, git missing, no commit yet).
+    """
+    versions = {"nh-mj": __version__, "python": platform.python_version()}
+    versions.update({dist: _version(dist) for dist in ("mujoco", "dm-control", "numpy")})
+    versions.update(_git_revision(Path(__file__).resolve().parent))
+    return {"versions": versions}
+
+
+# --- The writer ----------------------------------------------------------------------------
+
+class RunLog:
+    """Writes one run's MCAP log; use as a context manager so the file is always finalised.
+
+    Args:
+        path: the ``.mcap`` file to create (overwritten).
+        metadata: MCAP metadata records, name → {key: value}, all strings (e.g. the
+            scenario as given and as resolved, :func:`run_metadata`).
+        attachments: (name, media type, data) of files to embed (e.g. the MJCF).
+        chunk_size: uncompressed bytes per chunk; a hard kill loses at most one chunk.
+        pose_period: sim-time period (s) of the pose messages (0: every step).
+        path_period: sim-time period (s) of the path messages and of their samples.
+        max_path_poses: largest number of poses in one path message.
+
+    Every ``write_*`` takes the simulation time t (s) of its data; t must not decrease from
+    one call to the next (ValueError otherwise).
+    """
+
+    def __init__(self, path: str | Path, *, metadata: Mapping[str, Mapping[str, str]] = {},
+                 attachments: Iterable[tuple[str, str, bytes]] = (),
+                 chunk_size: int = DEFAULT_CHUNK_SIZE, pose_period: float = 0.01,
+                 path_period: float = 0.1, max_path_poses: int = 1000) -> None:
+        _check_metadata(metadata)
+        self._file = open(path, "wb")  # noqa: SIM115 (closed in close())
+        self._mcap = Writer(self._file, chunk_size=chunk_size,
+                            compression=CompressionType.ZSTD)
+        self._mcap.start(profile="", library=f"nh-mj {__version__}")
+        self._closed = False
+        self._t_ns = 0
+        self._t = 0.0
+        self._steps = 0
+        for name, record in metadata.items():
+            self._mcap.add_metadata(name, dict(record))
+        for name, media_type, data in attachments:
+            self._mcap.add_attachment(create_time=0, log_time=0, name=name,
+                                      media_type=media_type, data=data)
+        self._channels = self._register_channels()
+        self._pose_due = _Every(pose_period)
+        self._path_due = _Every(path_period)
+        self._robot_path = _Path(max_path_poses)
+        self._reference_path = _Path(max_path_poses)
+        self._flushed_at = -1
+        self._flush()
+
+    def _register_channels(self) -> dict[str, int]:
+        schemas: dict[str, int] = {}
+
+        def channel(topic: str, message_class: type[Message]) -> int:
+            name = message_class.DESCRIPTOR.full_name
+            if name not in schemas:
+                fds = build_file_descriptor_set(message_class).SerializeToString()
+                schemas[name] = self._mcap.register_schema(name, SchemaEncoding.Protobuf, fds)
+            return self._mcap.register_channel(topic, MessageEncoding.Protobuf, schemas[name])
+
+        return {SIGNALS_TOPIC: channel(SIGNALS_TOPIC, SignalsMessage),
+                ROBOT_POSE_TOPIC: channel(ROBOT_POSE_TOPIC, PoseInFrame),
+                REFERENCE_POSE_TOPIC: channel(REFERENCE_POSE_TOPIC, PoseInFrame),
+                ROBOT_PATH_TOPIC: channel(ROBOT_PATH_TOPIC, PosesInFrame),
+                REFERENCE_PATH_TOPIC: channel(REFERENCE_PATH_TOPIC, PosesInFrame),
+                EVENTS_TOPIC: channel(EVENTS_TOPIC, Log),
+                CAMERA_TOPIC: channel(CAMERA_TOPIC, CompressedImage)}
+
+    # -- context manager --
+
+    def __enter__(self) -> RunLog:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc is None:
+            self.close()
+            return
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        self.write_event(self._t, "warning" if interrupted else "error",
+                         "run interrupted (Ctrl-C)" if interrupted
+                         else f"run failed: {type(exc).__name__}: {exc}")
+        self.close(status="interrupted" if interrupted else "failed")
+
+    # -- writing --
+
+    def _time(self, t: float) -> int:
+        t_ns = sim_time_ns(t)
+        if t_ns < self._t_ns:
+            raise ValueError(f"sim time went back: t = {t} s after {self._t} s")
+        self._t_ns, self._t = t_ns, t
+        return t_ns
+
+    def _add(self, topic: str, t_ns: int, data: bytes) -> None:
+        self._mcap.add_message(self._channels[topic], log_time=t_ns, data=data,
+                               publish_time=t_ns)
+
+    def _flush(self) -> None:
+        """Push a just-finished chunk to the OS, so that a kill cannot take it back."""
+        position = self._file.tell()
+        if position != self._flushed_at:
+            self._file.flush()
+            self._flushed_at = position
+
+    def write_step(self, step: ControlStep) -> None:
+        """Log one control step: its signals, and the poses and paths when they are due."""
+        t_ns = self._time(step.t)
+        self._add(SIGNALS_TOPIC, t_ns, encode_step(step))
+        if self._pose_due.due(t_ns):
+            self._add(ROBOT_POSE_TOPIC, t_ns, _pose_in_frame(t_ns, step.q).SerializeToString())
+            self._add(REFERENCE_POSE_TOPIC, t_ns,
+                      _pose_in_frame(t_ns, step.qd).SerializeToString())
+        if self._path_due.due(t_ns):
+            self._write_paths(t_ns, step)
+        self._steps += 1
+        self._flush()
+
+    def _write_paths(self, t_ns: int, step: ControlStep) -> None:
+        decimated = self._robot_path.append(t_ns, step.q)
+        self._reference_path.append(t_ns, step.qd)
+        if decimated:
+            self._path_due.period_ns *= 2
+        self._add(ROBOT_PATH_TOPIC, t_ns, self._robot_path.msg.SerializeToString())
+        self._add(REFERENCE_PATH_TOPIC, t_ns, self._reference_path.msg.SerializeToString())
+
+    def write_event(self, t: float, level: str, message: str) -> None:
+        """Log an event at sim time t (s); level is debug, info, warning, error or fatal."""
+        if level not in _LEVELS:
+            raise ValueError(f"unknown log level {level!r}, expected one of {list(_LEVELS)}")
+        t_ns = self._time(t)
+        msg = Log(timestamp=_stamp(t_ns), level=_LEVELS[level], message=message,
+                  name=LOG_NAME)
+        self._add(EVENTS_TOPIC, t_ns, msg.SerializeToString())
+        self._flush()
+
+    def write_frame(self, t: float, jpeg: bytes, frame_id: str) -> None:
+        """Log a JPEG camera frame taken at sim time t (s) by the camera frame ``frame_id``."""
+        t_ns = self._time(t)
+        msg = CompressedImage(timestamp=_stamp(t_ns), frame_id=frame_id, data=jpeg,
+                              format="jpeg")
+        self._add(CAMERA_TOPIC, t_ns, msg.SerializeToString())
+        self._flush()
+
+    def close(self, status: str = "completed") -> None:
+        """Finish the file: ``run_end`` metadata, summary and indexes. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._mcap.add_metadata("run_end", {"status": status, "steps": str(self._steps),
+                                                "t_end_s": repr(self._t)})
+            self._mcap.finish()
+        finally:
+            self._file.close()
+
+
+def _check_metadata(metadata: Mapping[str, Mapping[str, str]]) -> None:
+    for name, record in metadata.items():
+        for key, value in record.items():
+            if not (isinstance(key, str) and isinstance(value, str)):
+                raise TypeError(f"metadata {name!r}: keys and values must be str, got "
+                                f"{key!r}: {value!r}")
+
+
+# --- Reading back ---------------------------------------------------------------------------
+
+def _decode_signals(messages: Iterable[tuple[Schema, Channel, McapMessage]]
+                    ) -> Iterator[ControlStep]:
+    """Decode ``/signals`` messages with a protobuf class built from each stored schema."""
+    decoders: dict[int, typing.Callable[[bytes], typing.Any]] = {}
+    factory = DecoderFactory()
+    for schema, _channel, message in messages:
+        if schema.id not in decoders:
+            decoder = factory.decoder_for(MessageEncoding.Protobuf, schema)
+            if decoder is None:
+                raise ValueError(f"no protobuf decoder for schema {schema.name!r}")
+            decoders[schema.id] = decoder
+        yield message_to_step(decoders[schema.id](message.data))
+
+
+def read_steps(path: str | Path, *, recover: bool = False) -> list[ControlStep]:
+    """The ControlSteps logged on ``/signals``, decoded with the schema stored in the file.
+
+    With ``recover``, the file is read front to back without its summary, as after a hard
+    kill: every message of the complete chunks is returned and a truncated tail ignored.
+    """
+    if recover:
+        return list(_recover_steps(Path(path)))
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        return list(_decode_signals(reader.iter_messages(topics=[SIGNALS_TOPIC])))
+
+
+def _stored_signals_schema(path: Path, recover: bool) -> Schema:
+    with open(path, "rb") as f:
+        if recover:
+            records = _until_truncated(StreamReader(f).records)
+            schemas = (r for r in records if isinstance(r, Schema))
+        else:
+            summary = make_reader(f).get_summary()
+            schemas = iter(summary.schemas.values() if summary is not None else ())
+        for schema in schemas:
+            if schema.name == SIGNALS_SCHEMA:
+                return schema
+    raise ValueError(f"{path}: no {SIGNALS_SCHEMA} schema")
+
+
+def stored_signal_fields(path: str | Path, *, recover: bool = False) -> tuple[SignalField, ...]:
+    """The fields of ControlStep that the log's own ``nh_mj.ControlStep`` schema holds.
+
+    A log written before a field was added to (or after one was removed from) ControlStep
+    holds fewer fields than SIGNAL_FIELDS; readers of old logs keep to these.
+    """
+    schema = _stored_signals_schema(Path(path), recover)
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    names = {field.name for file in fds.file for msg in file.message_type
+             if f"{file.package}.{msg.name}" == SIGNALS_SCHEMA for field in msg.field}
+    return tuple(sf for sf in SIGNAL_FIELDS if sf.name in names)
+
+
+def _until_truncated(records: Iterator[McapRecord]) -> Iterator[McapRecord]:
+    """The records of a possibly truncated file, up to its first incomplete record."""
+    try:
+        yield from records
+    except EndOfFile:
+        return
+
+
+def _recover_steps(path: Path) -> Iterator[ControlStep]:
+    """Front-to-back scan of a possibly truncated file; stops at the first incomplete record."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+
+    def signal_messages(records: Iterator[McapRecord]
+                        ) -> Iterator[tuple[Schema, Channel, McapMessage]]:
+        for record in _until_truncated(records):
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif (isinstance(record, McapMessage)
+                  and channels[record.channel_id].topic == SIGNALS_TOPIC):
+                channel = channels[record.channel_id]
+                yield schemas[channel.schema_id], channel, record
+
+    with open(path, "rb") as f:
+        yield from _decode_signals(signal_messages(StreamReader(f).records))

@@ -1,0 +1,414 @@
+"""One scenario → one run folder: summary.json, PNG plots, run.mcap (and video).
+
+The flow is one-way (see README): the validated Scenario gives the compiled robot, the
+nominal parameters, the reference and the gains; the closed loop runs on the chosen plant
+(the MuJoCo robot through dm_control, or the ideal model); every control step's
+:class:`ControlStep` goes to the log and the in-memory record; the summary and plots are
+computed from that record when the run ends, however it ends.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from dm_control.rl import control
+from dm_control.rl.control import PhysicsError
+
+from nh_mj.core.controller import ControllerGains, ControlStep, FuController
+from nh_mj.core.lmi import LMIOptions
+from nh_mj.core.metrics import TrackingMetrics, tracking_metrics
+from nh_mj.core.params import PlantParams
+from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
+from nh_mj.core.reference import Reference, make_reference
+from nh_mj.io.mcap_log import RunLog, run_metadata
+from nh_mj.io.plots import write_plots
+from nh_mj.io.scenario import Scenario, curve_of, load_scenario
+from nh_mj.sim import robot_model
+from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
+from nh_mj.sim.policy import ControllerPolicy
+from nh_mj.sim.task import Event, Sensors, TrackingTask, make_environment
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+MODELS_DIR = robot_model.MODEL_DIR.parent  # models/ of the checkout, or of the installed package
+
+
+@dataclass
+class Check:
+    """One ``expect:`` bound and whether the run met it."""
+
+    name: str
+    bound: float
+    value: float
+
+    @property
+    def passed(self) -> bool:
+        return self.value <= self.bound
+
+
+@dataclass
+class RunResult:
+    """What a run produced. status: completed, diverged or interrupted."""
+
+    out_dir: Path
+    status: str
+    message: str
+    steps: list[ControlStep]
+    metrics: TrackingMetrics | None
+    energy: float
+    wall_time: float
+    checks: list[Check] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        sim_time = self.steps[-1].t if self.steps else 0.0
+        return sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything a run is made of, resolved from a Scenario."""
+
+    scenario: Scenario
+    model_path: Path
+    model: object  # mujoco.MjModel
+    mjcf: str
+    true_params: PlantParams
+    controller_params: PlantParams
+    reference: Reference
+    controller: FuController
+    supply: float
+
+
+def model_path_of(scenario: Scenario) -> Path:
+    """The MJCF scene of a scenario: a model folder name under models/, or a path."""
+    name = scenario.robot.model
+    folder = MODELS_DIR / name
+    if folder.is_dir():
+        return folder / "scene.xml"
+    return Path(name)
+
+
+def resolve(scenario: Scenario) -> Setup:
+    """Build the robot and the controller of a scenario (no stepping)."""
+    m = scenario.motors
+    build = RobotBuild(
+        model_path=model_path_of(scenario), payload_mass=scenario.robot.payload.mass,
+        payload_offset=scenario.robot.payload.offset,
+        wheel_friction=scenario.robot.wheel_friction,
+        wheel_damping=scenario.robot.wheel_damping,
+        motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
+        timestep=scenario.physics.timestep)
+    model, mjcf = build_model(build)
+    true_params = robot_model.plant_params(model)
+    mismatch = scenario.controller.model_mismatch.model_dump()
+    controller_params = true_params.scaled(**{k: v for k, v in mismatch.items() if v != 1.0})
+    lmi = scenario.controller.lmi
+    reference = make_reference(curve_of(scenario.reference), D=lmi.D, T=lmi.T)
+    g = scenario.controller.gains
+    gains = ControllerGains(k1=g.k1, gamma=g.gamma, eps_bandwidth=g.eps_bandwidth,
+                            current_bandwidth=g.current_bandwidth,
+                            lmi=LMIOptions(alpha=lmi.alpha, eps=lmi.eps, solver=lmi.solver))
+    supply = float(np.min(model.actuator_ctrlrange[:, 1]))
+    return Setup(scenario=scenario, model_path=build.model_path, model=model, mjcf=mjcf,
+                 true_params=true_params, controller_params=controller_params,
+                 reference=reference,
+                 controller=FuController(controller_params, reference, gains, supply=supply),
+                 supply=supply)
+
+
+def _events(scenario: Scenario) -> tuple[Event, ...]:
+    out = []
+    for d in scenario.disturbances:
+        if d.kind == "payload_step":
+            out.append(Event(t=d.t, kind=d.kind, value=(d.mass, *d.offset)))
+        elif d.kind == "friction_change":
+            out.append(Event(t=d.t, kind=d.kind, value=(d.friction,)))
+        else:
+            out.append(Event(t=d.t, kind=d.kind, value=tuple(d.force), duration=d.duration))
+    return tuple(out)
+
+
+def _sensors(scenario: Scenario) -> Sensors:
+    n = scenario.sensor_noise
+    if n is None:
+        return Sensors(perfect_state=scenario.controller.perfect_state)
+    return Sensors(perfect_state=scenario.controller.perfect_state, seed=n.seed,
+                   pose_std=n.pose, velocity_std=n.velocity, current_std=n.current,
+                   motor_speed_std=n.motor_speed)
+
+
+def make_environment_and_policy(setup: Setup,
+                                on_step: Callable[[ControlStep], None] | None = None
+                                ) -> tuple[control.Environment, ControllerPolicy]:
+    """The scenario's dm_control Environment on the MuJoCo robot, and the controller as
+    its policy (``on_step`` receives every ControlStep)."""
+    sc = setup.scenario
+    task = TrackingTask(reference=setup.reference, initial_pose=sc.initial_state.pose,
+                        initial_velocity=sc.initial_state.velocity, sensors=_sensors(sc),
+                        events=_events(sc))
+    env = make_environment(setup.model, task, sc.duration, sc.substeps)
+    return env, ControllerPolicy(setup.controller, on_step=on_step)
+
+
+def load(scenario: str | Path) -> tuple[control.Environment, ControllerPolicy]:
+    """dm_control-style entry point: a shipped scenario's name or a YAML path →
+    (Environment, policy). ScenarioError for a bad file."""
+    path = Path(scenario)
+    if not path.exists() and (SCENARIO_DIR / f"{scenario}.yaml").is_file():
+        path = SCENARIO_DIR / f"{scenario}.yaml"
+    return make_environment_and_policy(resolve(load_scenario(path)[0]))
+
+
+def run_closed_loop(setup: Setup, on_step: Callable[[ControlStep], None]) -> None:
+    """Run the scenario's closed loop, calling ``on_step`` at every control step.
+
+    Raises DivergenceError when the simulation becomes invalid (NaN, a MuJoCo warning) or
+    a tracking error exceeds ``expect.abort_error``.
+    """
+    sc = setup.scenario
+    bound = sc.expect.abort_error
+
+    def guarded(step: ControlStep) -> None:
+        on_step(step)
+        worst = max(abs(step.e[0]), abs(step.e[1]), abs(step.e[2]))
+        if not worst <= bound:  # also catches NaN
+            raise DivergenceError(f"tracking error {worst:.3g} exceeds expect.abort_error = "
+                                  f"{bound:g} at t = {step.t:.3f} s")
+
+    if sc.plant == "ideal":
+        plant = IdealPlant(setup.true_params, supply=setup.supply)
+        s0 = initial_state(sc.initial_state.pose, sc.initial_state.velocity)
+        simulate(plant, setup.controller, s0, sc.duration, control_rate=sc.controller.rate,
+                 on_step=guarded)
+        return
+    env, policy = make_environment_and_policy(setup, on_step=guarded)
+    time_step = env.reset()
+    try:
+        while not time_step.last():
+            time_step = env.step(policy(time_step))
+        policy(time_step)  # the record at t = duration
+    except PhysicsError as exc:
+        t = env.physics.data.time
+        raise DivergenceError(f"MuJoCo reports an invalid state at t = {t:.3f} s "
+                              f"({exc}); lower physics.timestep or the gains") from None
+
+
+def electrical_energy(steps: list[ControlStep]) -> float:
+    """∫ Σ Vi Ii dt over the run (J), by the trapezoidal rule on the control samples."""
+    if len(steps) < 2:
+        return 0.0
+    t = np.array([s.t for s in steps])
+    p = np.array([s.V_applied[0] * s.I[0] + s.V_applied[1] * s.I[1] for s in steps])
+    return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+
+
+def checks_of(scenario: Scenario, steps: list[ControlStep],
+              metrics: TrackingMetrics | None) -> list[Check]:
+    """Evaluate the scenario's ``expect:`` bounds on a run's record."""
+    checks: list[Check] = []
+    t = np.array([s.t for s in steps])
+    e = np.abs(np.array([s.e for s in steps]))
+    for b in scenario.expect.max_error:
+        sel = t >= b.after
+        value = float(np.max(e[sel])) if sel.any() else math.inf
+        checks.append(Check(f"max |e| for t >= {b.after:g} s", b.max, value))
+    if scenario.expect.max_voltage is not None:
+        asked = max((max(abs(s.V[0]), abs(s.V[1])) for s in steps), default=math.inf)
+        checks.append(Check("peak |V| asked by the law", scenario.expect.max_voltage, asked))
+    if scenario.expect.max_current is not None:
+        checks.append(Check("peak |I|", scenario.expect.max_current,
+                            metrics.peak_I if metrics else math.inf))
+    if steps and steps[-1].t < scenario.duration - 1e-9:
+        for c in checks:
+            c.value = math.inf  # a run that stopped early meets no bound
+    return checks
+
+
+class Progress:
+    """A one-line progress bar on stderr: sim time and real-time factor."""
+
+    def __init__(self, duration: float, enabled: bool) -> None:
+        self.duration, self.enabled = duration, enabled
+        self.start = time.perf_counter()
+        self.next_t = 0.0
+
+    def __call__(self, step: ControlStep) -> None:
+        if not self.enabled or step.t < self.next_t:
+            return
+        self.next_t = step.t + self.duration / 50
+        wall = time.perf_counter() - self.start
+        frac = step.t / self.duration
+        bar = "#" * int(30 * frac)
+        rtf = step.t / wall if wall > 0 else 0.0
+        sys.stderr.write(f"\r  [{bar:<30}] t = {step.t:6.2f} / {self.duration:g} s, "
+                         f"{rtf:5.1f}x real time")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def write_summary(result: RunResult, setup: Setup, source: str) -> Path:
+    path = result.out_dir / "summary.json"
+    doc = {
+        "status": result.status,
+        "message": result.message,
+        "steps": len(result.steps),
+        "sim_time": result.steps[-1].t if result.steps else 0.0,
+        "metrics": asdict(result.metrics) if result.metrics else None,
+        "electrical_energy_J": result.energy,
+        "checks": [{"name": c.name, "bound": c.bound, "value": c.value, "passed": c.passed}
+                   for c in result.checks],
+        "lmi": asdict(setup.controller.design),
+        "controller_model": asdict(setup.controller_params),
+        "plant_model": asdict(setup.true_params),
+        "scenario": {"as_given": source, "resolved": setup.scenario.model_dump(mode="json")},
+        "versions": run_metadata()["versions"],
+        # Wall-clock numbers differ run to run; everything above is deterministic.
+        "timing": {"wall_time_s": result.wall_time,
+                   "real_time_factor": result.real_time_factor},
+    }
+    path.write_text(json.dumps(doc, indent=2, default=str) + "\n")
+    return path
+
+
+class _StopRequest:
+    """Ctrl-C and SIGTERM during a run, deferred to the next step boundary.
+
+    A signal only sets a flag; the step loop raises KeyboardInterrupt between two steps,
+    so the log never holds half a step. A second signal interrupts at once. Outside the
+    main thread (no signal handlers there) it does nothing.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: dict[int, object] = {}
+
+    def _handle(self, _signum: int, _frame: object) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _StopRequest:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._handle) for s in self.SIGNALS}
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
+
+    def check(self) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+
+
+class _EventLog:
+    """Turns what happens during a run into the log's events (no-op without a log)."""
+
+    def __init__(self, log: RunLog | None, scenario: Scenario, supply: float) -> None:
+        self.log, self.supply = log, supply
+        self.pending = sorted(scenario.disturbances, key=lambda d: d.t)
+        self.clipping = False
+
+    def step(self, step: ControlStep) -> None:
+        if self.log is None:
+            return
+        self.log.write_step(step)
+        while self.pending and step.t >= self.pending[0].t - 1e-12:
+            d = self.pending.pop(0)
+            fields = ", ".join(f"{k} = {v}" for k, v in d.model_dump().items()
+                               if k not in ("kind", "t"))
+            self.log.write_event(step.t, "info", f"disturbance {d.kind}: {fields}")
+        clipping = step.V_applied != step.V
+        if clipping != self.clipping:
+            self.clipping = clipping
+            self.log.write_event(step.t, "warning" if clipping else "info",
+                                 f"the law asks {max(map(abs, step.V)):.2f} V, clipped to the "
+                                 f"{self.supply:g} V supply" if clipping
+                                 else "voltages back within the supply")
+
+    def event(self, t: float, level: str, message: str) -> None:
+        if self.log is not None:
+            self.log.write_event(t, level, message)
+
+
+def _open_log(setup: Setup, source: str, out_dir: Path) -> RunLog:
+    sc = setup.scenario
+    metadata = {
+        "scenario.given": {"yaml": source},
+        "scenario.resolved": {"json": json.dumps(sc.model_dump(mode="json"), sort_keys=True)},
+        "controller": {"lmi": setup.controller.design.report(),
+                       "model": json.dumps(asdict(setup.controller_params))},
+        **run_metadata(),
+    }
+    return RunLog(out_dir / "run.mcap", metadata=metadata,
+                  attachments=[("robot.xml", "application/xml", setup.mjcf.encode())])
+
+
+def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
+                 progress: bool = True, log: bool = True) -> RunResult:
+    """Run a validated scenario into ``out_dir``: summary.json, plots and (if ``log`` and
+    the scenario's outputs.log) run.mcap. KeyboardInterrupt is re-raised after the log is
+    finalised and the summary and plots of the steps so far are written."""
+    setup = resolve(scenario)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    steps: list[ControlStep] = []
+    bar = Progress(scenario.duration, progress and sys.stderr.isatty())
+    run_log = _open_log(setup, source, out_dir) if log and scenario.outputs.log else None
+    events = _EventLog(run_log, scenario, setup.supply)
+
+    stop = _StopRequest()
+
+    def on_step(step: ControlStep) -> None:
+        steps.append(step)
+        events.step(step)
+        bar(step)
+        stop.check()
+
+    status, message = "failed", "unexpected error"  # until the loop returns or says why
+    start = time.perf_counter()
+    try:
+        events.event(0.0, "info", f"run started: {scenario.description}")
+        with stop:
+            run_closed_loop(setup, on_step)
+        status, message = "completed", ""
+    except DivergenceError as exc:
+        status, message = "diverged", str(exc)
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user (Ctrl-C)"
+    finally:
+        wall = time.perf_counter() - start
+        bar.close()
+        if run_log is not None:
+            t_end = steps[-1].t if steps else 0.0
+            events.event(t_end, {"completed": "info", "diverged": "error"}.get(status, "warning"),
+                         f"run {status}" + (f": {message}" if message else ""))
+            run_log.close(status=status)
+    metrics = None
+    if len(steps) >= 2:
+        arr = {name: np.array([getattr(s, name) for s in steps])
+               for name in ("t", "e", "V_applied", "I")}
+        metrics = tracking_metrics(arr["t"], arr["e"], arr["V_applied"], arr["I"])
+    result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
+                       metrics=metrics, energy=electrical_energy(steps), wall_time=wall,
+                       checks=checks_of(scenario, steps, metrics))
+    write_summary(result, setup, source)
+    if scenario.outputs.plots and len(steps) >= 2:
+        write_plots(steps, out_dir, scenario.description)
+    if status == "interrupted":
+        raise KeyboardInterrupt
+    return result

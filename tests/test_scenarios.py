@@ -1,0 +1,79 @@
+"""Every shipped scenario on the MuJoCo robot meets its expect: bounds; the MuJoCo result
+of the paper's scenario is close to the ideal model's; runs are deterministic."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from nh_mj.io.scenario import load_scenario, parse_scenario
+from nh_mj.runner import SCENARIO_DIR, checks_of, resolve, run_closed_loop
+
+SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _run(scenario):
+    steps = []
+    run_closed_loop(resolve(scenario), steps.append)
+    return steps
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_shipped_scenario_meets_its_expect_bounds(name, record_property):
+    scenario, _ = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+    assert scenario.expect.max_error, f"{name} states no error bound"
+    steps = _run(scenario)
+    assert steps[-1].t == pytest.approx(scenario.duration)
+    for check in checks_of(scenario, steps, None):
+        record_property(check.name, check.value)
+        assert check.passed, f"{name}: {check.name} = {check.value:.3e} > {check.bound:.3e}"
+
+
+def _paper(**changes):
+    data = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
+    data.update(changes)
+    return parse_scenario(data, "fu2018_circle.yaml")
+
+
+def test_mujoco_result_is_close_to_the_ideal_model():
+    """Same scenario on both plants. Measured: max |p_mujoco − p_ideal| = 2.2e-3 m (at
+    t = 0.57 s, in the transient), and the MuJoCo error settles at 1.2e-3 m while the ideal
+    one goes to 1e-11: the gap is the soft wheel contact's sideways creep on the turn (it
+    halves with the timestep, see the next test). The peak voltage (at t = 0, same state)
+    agrees exactly; with μ = 1.5 the wheels do not spin at the start."""
+    mj, ideal = _run(_paper()), _run(_paper(plant="ideal"))
+    q_mj, q_id = np.array([s.q for s in mj]), np.array([s.q for s in ideal])
+    assert len(mj) == len(ideal)
+    assert np.max(np.abs(q_mj[:, :2] - q_id[:, :2])) < 5e-3
+    v_mj = np.max(np.abs([s.V for s in mj]))
+    v_id = np.max(np.abs([s.V for s in ideal]))
+    assert v_mj == pytest.approx(v_id, abs=1e-3)
+    e_id = np.max(np.abs([s.e for s in ideal if s.t >= 15.0]))
+    assert e_id < 1e-8
+
+
+def test_mujoco_steady_error_is_the_contact_creep_and_scales_with_the_timestep():
+    """The wheel contact damping is B = 1/timestep, so the sideways creep v1 v2 dmax / B
+    and the steady error it causes are proportional to the timestep (1.2e-3 m at 1 ms)."""
+    tail = {}
+    for dt in (1e-3, 5e-4):
+        steps = _run(_paper(physics={"timestep": dt}, duration=10.0))
+        tail[dt] = max(max(abs(s.e[0]), abs(s.e[1])) for s in steps if s.t >= 8.0)
+    assert tail[1e-3] == pytest.approx(1.2e-3, rel=0.1)
+    assert tail[1e-3] / tail[5e-4] == pytest.approx(2.0, rel=0.05)
+
+
+def test_low_friction_boundary():
+    """At wheel friction 0.5 the law recovers from the initial wheel spin (a shipped
+    scenario); at 0.4 it loses the robot: the law assumes rolling without slip."""
+    data = yaml.safe_load((SCENARIO_DIR / "low_friction.yaml").read_text())
+    data["robot"]["wheel_friction"] = 0.4
+    steps = _run(parse_scenario(data, "low_friction.yaml"))
+    assert max(max(abs(s.e[0]), abs(s.e[1])) for s in steps if s.t >= 15.0) > 1.0
+
+
+def test_same_scenario_gives_the_same_record_bit_for_bit():
+    a = _run(load_scenario(SCENARIO_DIR / "sensor_noise.yaml")[0])
+    b = _run(load_scenario(SCENARIO_DIR / "sensor_noise.yaml")[0])
+    assert a == b  # dataclass equality: every field of every step, exact floats
