@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from nh_mj.io.mcap_log import read_steps
 from nh_mj.runner import SCENARIO_DIR
 
 PAPER = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
@@ -84,6 +85,9 @@ def test_diverging_run_stops_with_exit_1_and_keeps_its_files(tmp_path):
     assert summary["status"] == "diverged"
     assert 0 < summary["steps"] < 5001
     assert (out / "errors.png").is_file()
+    logged = read_steps(out / "run.mcap")  # finalised: read through its summary section
+    assert len(logged) == summary["steps"]
+    assert max(abs(x) for x in logged[-1].e) > 2.0  # the step that tripped the bound is in
 
 
 def test_check_fails_when_a_bound_is_not_met(tmp_path):

@@ -19,6 +19,15 @@ def _signal(steps: list[ControlStep], name: str) -> np.ndarray:
     return np.array([getattr(st, name) for st in steps])
 
 
+def _save(fig: plt.Figure, axes: list[plt.Axes], path: Path, ncol: int = 1) -> None:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncol=ncol)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def write_plots(steps: list[ControlStep], out_dir: Path, title: str) -> list[Path]:
     """Write the four PNG plots of a run into ``out_dir``; returns their paths."""
     t = _signal(steps, "t")
@@ -33,23 +42,14 @@ def write_plots(steps: list[ControlStep], out_dir: Path, title: str) -> list[Pat
         axl.semilogy(t, np.maximum(np.abs(e[:, i]), 1e-16), label=label)
     ax.set(ylabel="e = q − qd", title=f"Tracking errors: {title}")
     axl.set(xlabel="t (s)", ylabel="|e|")
-    for a in (ax, axl):
-        a.grid(True, alpha=0.3)
-        a.legend(loc="upper right")
-    fig.tight_layout()
-    fig.savefig(paths[0], dpi=110)
-    plt.close(fig)
+    _save(fig, [ax, axl], paths[0])
 
     fig, ax = plt.subplots(figsize=(6, 6))
     ax.plot(qd[:, 0], qd[:, 1], "k--", lw=1.2, label="reference", zorder=3)
     ax.plot(q[:, 0], q[:, 1], lw=1.5, label="robot (O)")
     ax.plot(q[0, 0], q[0, 1], "o", label="start")
     ax.set(xlabel="x (m)", ylabel="y (m)", title="x-y path", aspect="equal")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    fig.tight_layout()
-    fig.savefig(paths[1], dpi=110)
-    plt.close(fig)
+    _save(fig, [ax], paths[1])
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for i, color in enumerate(("C0", "C1")):
@@ -57,20 +57,12 @@ def write_plots(steps: list[ControlStep], out_dir: Path, title: str) -> list[Pat
         if not np.array_equal(V[:, i], V_law[:, i]):  # only when the supply clipped the law
             ax.plot(t, V_law[:, i], color=color, ls=":", label=f"$V_{i + 1}$ asked by the law")
     ax.set(xlabel="t (s)", ylabel="V (V)", title="Motor voltages")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    fig.tight_layout()
-    fig.savefig(paths[2], dpi=110)
-    plt.close(fig)
+    _save(fig, [ax], paths[2])
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for i, color in enumerate(("C0", "C1")):
         ax.plot(t, current[:, i], color=color, label=f"$I_{i + 1}$")
         ax.plot(t, i_star[:, i], color=color, ls="--", label=f"$I^*_{i + 1}$")
     ax.set(xlabel="t (s)", ylabel="I (A)", title="Motor currents and desired currents")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", ncol=2)
-    fig.tight_layout()
-    fig.savefig(paths[3], dpi=110)
-    plt.close(fig)
+    _save(fig, [ax], paths[3], ncol=2)
     return paths

@@ -51,7 +51,8 @@ class DiffDrivePhysics(dm_mujoco.Physics):
             "qpos": int(m.jnt_qposadr[free]), "qvel": int(m.jnt_dofadr[free]),
             "wheel_qvel": [int(m.jnt_dofadr[j]) for j in wheels],
             "gear": [float(m.actuator_gear[a, 0]) for a in motors],
-            "ctrlrange": [tuple(m.actuator_ctrlrange[a]) for a in motors],
+            # MuJoCo 4: controls are indexed by actuator_ctrladr, not by actuator id
+            "ctrlrange": [tuple(m.actuator_ctrlrange[m.actuator_ctrladr[a]]) for a in motors],
             "current": [int(m.plugin_stateadr[m.actuator_plugin[a]]) for a in motors],
             "ctrl": [int(m.actuator_ctrladr[a]) for a in motors],
             "chassis": mujoco.mj_name2id(m, _OBJ.mjOBJ_BODY, robot_model.CHASSIS),
@@ -203,7 +204,8 @@ class TrackingTask(base.Task):
         self._active_push_until = -math.inf
 
     def action_spec(self, physics: DiffDrivePhysics) -> specs.BoundedArray:
-        lo, hi = physics.model.actuator_ctrlrange[:, 0], physics.model.actuator_ctrlrange[:, 1]
+        """(V1, V2), terminal voltages of motors 1 and 2 (V), within the supply."""
+        lo, hi = np.array(physics._addresses()["ctrlrange"]).T
         return specs.BoundedArray(shape=(2,), dtype=np.float64, minimum=lo, maximum=hi,
                                   name="voltage")
 
