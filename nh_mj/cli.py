@@ -1,13 +1,16 @@
 """The ``nh-mj`` command: argument parsing, messages and exit codes, nothing else.
 
 Exit codes: 0 success; 1 the run diverged or a ``--check`` bound failed; 2 bad input
-(the message names the file, the key and the fix); 130 interrupted (Ctrl-C).
+(the message names the file, the key and the fix), or what a run needs is missing (no GL
+backend with ``render.optional: false``, no display for ``--viewer``); 130 interrupted
+(Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -80,6 +83,8 @@ def _print_summary(result) -> None:
     for c in result.checks:
         mark = "ok  " if c.passed else "FAIL"
         print(f"  [{mark}] {c.name}: {c.value:.3e} (bound {c.bound:.3e})")
+    if result.video is not None:
+        print(f"  video: {result.video} ({result.frames} frames)")
     print(f"  run folder: {result.out_dir}")
 
 
@@ -99,23 +104,40 @@ def cmd_view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _warn(message: str) -> None:
+    print(f"nh-mj: warning: {message}", file=sys.stderr)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from nh_mj.core.lmi import LMIInfeasibleError
     from nh_mj.io.scenario import ScenarioError, load_scenario
-    from nh_mj.runner import run_scenario
 
     path = _resolve_scenario_arg(args.scenario)
     try:
         scenario, source = load_scenario(path)
     except ScenarioError as exc:
         return _fail(str(exc), EXIT_USAGE)
+    if args.no_render:
+        scenario = scenario.model_copy(
+            update={"render": scenario.render.model_copy(update={"enabled": False})})
+    if scenario.render.enabled:  # the GL backend is fixed when dm_control is imported
+        os.environ.setdefault("MUJOCO_GL", scenario.render.backend)
+    from nh_mj.runner import run_scenario
+    from nh_mj.sim.render import RenderSetupError, RenderUnavailable, display_problem
+
+    if args.viewer and (problem := display_problem()) is not None:
+        return _fail(f"--viewer: {problem}", EXIT_USAGE)
     out_dir = args.out if args.out is not None else Path("runs") / path.stem
     print(f"nh-mj: {path}: {scenario.description}")
     try:
         result = run_scenario(scenario, source, out_dir, progress=not args.quiet,
-                              log=not args.no_log)
+                              log=not args.no_log, viewer=args.viewer, warn=_warn)
     except LMIInfeasibleError as exc:
         return _fail(f"{path}: controller.lmi: {exc}", EXIT_USAGE)
+    except RenderUnavailable as exc:
+        return _fail(f"{path}: {exc}", EXIT_USAGE)
+    except RenderSetupError as exc:
+        return _fail(f"{path}: render.{exc}", EXIT_USAGE)
     except KeyboardInterrupt:
         return _fail(f"interrupted; the run so far is in {out_dir}", EXIT_INTERRUPTED)
     _print_summary(result)
@@ -141,6 +163,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="exit 1 unless the scenario's expect: bounds hold")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    p.add_argument("--no-render", action="store_true",
+                   help="no video.mp4 and no camera frames, whatever the scenario's render:")
+    p.add_argument("--viewer", action="store_true",
+                   help="also show the run in MuJoCo's interactive viewer, at real time "
+                        "(needs a display; exit 2 without one)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("view", help="open a run in the Rerun viewer, or save it as .rrd")
     p.add_argument("run", help="a run folder (with run.mcap) or an .mcap file")

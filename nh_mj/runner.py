@@ -1,16 +1,22 @@
-"""One scenario → one run folder: summary.json, PNG plots, run.mcap (and video).
+"""One scenario → one run folder: summary.json, PNG plots, run.mcap and video.mp4.
 
 The flow is one-way (see README): the validated Scenario gives the compiled robot, the
 nominal parameters, the reference and the gains; the closed loop runs on the chosen plant
 (the MuJoCo robot through dm_control, or the ideal model); every control step's
 :class:`ControlStep` goes to the log and the in-memory record; the summary and plots are
 computed from that record when the run ends, however it ends.
+
+With ``render.enabled`` the physics is rendered after the steps at which a frame is due
+(frame k at sim time k / fps, taken at the first control step with t ≥ k / fps), each
+frame going to ``video.mp4`` and, as a JPEG, to the log's ``/camera`` topic at its sim
+time. Rendering only reads the physics: the signals are the same with and without it.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -20,8 +26,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from dm_control.rl import control
-from dm_control.rl.control import PhysicsError
 
 from nh_mj.core.controller import ControllerGains, ControlStep, FuController
 from nh_mj.core.lmi import LMIOptions
@@ -31,11 +35,21 @@ from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulat
 from nh_mj.core.reference import Reference, make_reference
 from nh_mj.io.mcap_log import RunLog, run_metadata
 from nh_mj.io.plots import write_plots
-from nh_mj.io.scenario import Scenario, curve_of, load_scenario
+from nh_mj.io.scenario import Render, Scenario, curve_of, load_scenario
+from nh_mj.io.video import VideoWriter, encode_jpeg
 from nh_mj.sim import robot_model
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
 from nh_mj.sim.policy import ControllerPolicy
-from nh_mj.sim.task import Event, Sensors, TrackingTask, make_environment
+from nh_mj.sim.render import Renderer, RenderSettings, RenderUnavailable, Viewer, gl_problem
+from nh_mj.sim.task import (
+    DiffDrivePhysics,
+    Environment,
+    Event,
+    PhysicsError,
+    Sensors,
+    TrackingTask,
+    make_environment,
+)
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO_ROOT / "scenarios"
@@ -67,6 +81,9 @@ class RunResult:
     energy: float
     wall_time: float
     checks: list[Check] = field(default_factory=list)
+    video: Path | None = None
+    frames: int = 0
+    notes: list[str] = field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:
@@ -149,7 +166,7 @@ def _sensors(scenario: Scenario) -> Sensors:
 
 def make_environment_and_policy(setup: Setup,
                                 on_step: Callable[[ControlStep], None] | None = None
-                                ) -> tuple[control.Environment, ControllerPolicy]:
+                                ) -> tuple[Environment, ControllerPolicy]:
     """The scenario's dm_control Environment on the MuJoCo robot, and the controller as
     its policy (``on_step`` receives every ControlStep)."""
     sc = setup.scenario
@@ -160,7 +177,7 @@ def make_environment_and_policy(setup: Setup,
     return env, ControllerPolicy(setup.controller, on_step=on_step)
 
 
-def load(scenario: str | Path) -> tuple[control.Environment, ControllerPolicy]:
+def load(scenario: str | Path) -> tuple[Environment, ControllerPolicy]:
     """dm_control-style entry point: a shipped scenario's name or a YAML path →
     (Environment, policy). ScenarioError for a bad file."""
     path = Path(scenario)
@@ -169,9 +186,95 @@ def load(scenario: str | Path) -> tuple[control.Environment, ControllerPolicy]:
     return make_environment_and_policy(resolve(load_scenario(path)[0]))
 
 
-def run_closed_loop(setup: Setup, on_step: Callable[[ControlStep], None]) -> None:
+def render_settings_of(render: Render) -> RenderSettings:
+    """The renderer's parameters of a scenario's ``render:`` section."""
+    return RenderSettings(camera=render.camera, width=render.width, height=render.height,
+                          shadows=render.shadows)
+
+
+VIDEO_FILE = "video.mp4"
+
+
+class _Recorder:
+    """Renders the physics when a frame is due: to ``video.mp4``, to the log's /camera
+    topic, and to MuJoCo's viewer when one is asked for.
+
+    Frame k is due at sim time k / fps and is taken at the first call with t ≥ k / fps
+    (so stamps are within one control period of the ideal times). The renderer and the
+    viewer are made at the first call, when the physics exists. A renderer that cannot be
+    made (no GL backend) raises RenderUnavailable unless ``render.optional``; then the
+    run goes on without video and ``warn`` and the log say why.
+    """
+
+    VIEWER_FPS = 60.0
+
+    def __init__(self, setup: Setup, out_dir: Path, log: RunLog | None, *, render: bool,
+                 viewer: bool, warn: Callable[[str, str], None]) -> None:
+        self.setup, self.log, self.warn = setup, log, warn
+        self.render = setup.scenario.render
+        self.settings = render_settings_of(self.render)
+        self.video_path = out_dir / VIDEO_FILE
+        self.want_frames, self.want_viewer = render, viewer
+        self.renderer: Renderer | None = None
+        self.video: VideoWriter | None = None
+        self.viewer: Viewer | None = None
+        self.frame_index = 0
+        self.viewer_index = 0
+        self.started = False
+
+    def _start(self, physics: DiffDrivePhysics) -> None:
+        self.started = True
+        if self.want_frames:
+            try:
+                self.renderer = Renderer(physics, self.setup.reference, self.settings)
+            except RenderUnavailable as exc:
+                if not self.render.optional:
+                    raise
+                self.warn("warning", f"render: {exc}; render.optional is true, so the run "
+                                     "goes on without video")
+            else:
+                self.video = VideoWriter(self.video_path, self.settings.width,
+                                         self.settings.height, self.render.fps)
+        if self.want_viewer:
+            self.viewer = Viewer(physics, self.setup.reference, self.settings)
+
+    def __call__(self, physics: DiffDrivePhysics) -> None:
+        if not self.started:
+            self._start(physics)
+        t = physics.data.time
+        if self.renderer is not None and t * self.render.fps >= self.frame_index - 1e-6:
+            self.frame_index += 1
+            rgb = self.renderer.render()
+            self.video.write(rgb)
+            if self.log is not None:
+                self.log.write_frame(t, encode_jpeg(rgb), self.settings.camera)
+        if self.viewer is not None and t * self.VIEWER_FPS >= self.viewer_index - 1e-6:
+            self.viewer_index += 1
+            if self.viewer.is_running:
+                self.viewer.sync()
+            else:  # closed by the user: the run goes on headless, at full speed
+                self.viewer = None
+
+    @property
+    def frames(self) -> int:
+        return self.video.frames if self.video is not None else 0
+
+    def close(self) -> Path | None:
+        """Finish the video (and close the viewer); the video's path, or None."""
+        if self.viewer is not None:
+            self.viewer.close()
+        if self.video is None:
+            return None
+        self.video.close()
+        return self.video_path
+
+
+def run_closed_loop(setup: Setup, on_step: Callable[[ControlStep], None],
+                    on_physics: Callable[[DiffDrivePhysics], None] | None = None) -> None:
     """Run the scenario's closed loop, calling ``on_step`` at every control step.
 
+    ``on_physics`` (MuJoCo plant only) receives the physics after the reset and after every
+    control step, before that step's record goes to ``on_step``: the place to render.
     Raises DivergenceError when the simulation becomes invalid (NaN, a MuJoCo warning) or
     a tracking error exceeds ``expect.abort_error``.
     """
@@ -192,10 +295,13 @@ def run_closed_loop(setup: Setup, on_step: Callable[[ControlStep], None]) -> Non
                  on_step=guarded)
         return
     env, policy = make_environment_and_policy(setup, on_step=guarded)
+    after = on_physics if on_physics is not None else (lambda _physics: None)
     time_step = env.reset()
     try:
+        after(env.physics)
         while not time_step.last():
             time_step = env.step(policy(time_step))
+            after(env.physics)
         policy(time_step)  # the record at t = duration
     except PhysicsError as exc:
         t = env.physics.data.time
@@ -270,6 +376,9 @@ def write_summary(result: RunResult, setup: Setup, source: str) -> Path:
         "electrical_energy_J": result.energy,
         "checks": [{"name": c.name, "bound": c.bound, "value": c.value, "passed": c.passed}
                    for c in result.checks],
+        "video": ({"file": result.video.name, "frames": result.frames,
+                   "fps": setup.scenario.render.fps} if result.video else None),
+        "notes": result.notes,
         "lmi": asdict(setup.controller.design),
         "controller_model": asdict(setup.controller_params),
         "plant_model": asdict(setup.true_params),
@@ -360,16 +469,47 @@ def _open_log(setup: Setup, source: str, out_dir: Path) -> RunLog:
 
 
 def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
-                 progress: bool = True, log: bool = True) -> RunResult:
-    """Run a validated scenario into ``out_dir``: summary.json, plots and (if ``log`` and
-    the scenario's outputs.log) run.mcap. KeyboardInterrupt is re-raised after the log is
-    finalised and the summary and plots of the steps so far are written."""
+                 progress: bool = True, log: bool = True, viewer: bool = False,
+                 warn: Callable[[str], None] | None = None) -> RunResult:
+    """Run a validated scenario into ``out_dir``: summary.json, plots, (if ``log`` and the
+    scenario's outputs.log) run.mcap and (if render.enabled) video.mp4.
+
+    ``viewer``: also show the run in MuJoCo's interactive viewer, paced to real time (a
+    display is needed). ``warn`` receives each note for the user (one line each: why there
+    is no video, ...); they also go to the log and to summary.json. RenderUnavailable
+    when rendering cannot work and render.optional is false. KeyboardInterrupt is re-raised
+    after the log is finalised and the summary and plots of the steps so far are written.
+    """
     setup = resolve(scenario)
     out_dir.mkdir(parents=True, exist_ok=True)
+    render = scenario.render.enabled
+    problem = gl_problem() if render and scenario.plant == "mujoco" else None
+    if problem is not None and not scenario.render.optional:
+        raise RenderUnavailable(f"render: {problem}; render.optional is false")
     steps: list[ControlStep] = []
+    notes: list[str] = []
     bar = Progress(scenario.duration, progress and sys.stderr.isatty())
     run_log = _open_log(setup, source, out_dir) if log and scenario.outputs.log else None
     events = _EventLog(run_log, scenario, setup.supply)
+    (out_dir / VIDEO_FILE).unlink(missing_ok=True)  # never leave an older run's video
+
+    def note(level: str, message: str) -> None:
+        notes.append(message)
+        events.event(steps[-1].t if steps else 0.0, level, message)
+        if warn is not None:
+            warn(message)
+
+    recorder: _Recorder | None = None
+    if scenario.plant == "ideal":
+        if render or viewer:
+            note("info", "render: plant 'ideal' has no MuJoCo scene to render; no video")
+    elif render or viewer:
+        recorder = _Recorder(setup, out_dir, run_log, render=render, viewer=viewer, warn=note)
+        backend = os.environ.get("MUJOCO_GL")
+        if render and problem is None and backend != scenario.render.backend:
+            note("info", f"render: render.backend is {scenario.render.backend}, but this "
+                         f"process renders with MUJOCO_GL={backend} (the backend is chosen "
+                         "once per process, before dm_control is imported)")
 
     stop = _StopRequest()
 
@@ -381,16 +521,19 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
 
     status, message = "failed", "unexpected error"  # until the loop returns or says why
     start = time.perf_counter()
+    video: Path | None = None
     try:
         events.event(0.0, "info", f"run started: {scenario.description}")
         with stop:
-            run_closed_loop(setup, on_step)
+            run_closed_loop(setup, on_step, recorder)
         status, message = "completed", ""
     except DivergenceError as exc:
         status, message = "diverged", str(exc)
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user (Ctrl-C)"
     finally:
+        if recorder is not None:
+            video = recorder.close()
         wall = time.perf_counter() - start
         bar.close()
         if run_log is not None:
@@ -405,7 +548,8 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
         metrics = tracking_metrics(arr["t"], arr["e"], arr["V_applied"], arr["I"])
     result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
                        metrics=metrics, energy=electrical_energy(steps), wall_time=wall,
-                       checks=checks_of(scenario, steps, metrics))
+                       checks=checks_of(scenario, steps, metrics), video=video,
+                       frames=recorder.frames if recorder is not None else 0, notes=notes)
     write_summary(result, setup, source)
     if scenario.outputs.plots and len(steps) >= 2:
         write_plots(steps, out_dir, scenario.description)

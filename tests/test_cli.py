@@ -101,7 +101,7 @@ def test_check_fails_when_a_bound_is_not_met(tmp_path):
 
 def test_run_writes_summary_and_plots(tmp_path):
     out = tmp_path / "run"
-    res = nh_mj("run", "fu2018_circle", "--out", str(out), "--check")
+    res = nh_mj("run", "fu2018_circle", "--out", str(out), "--check", "--no-render")
     assert res.returncode == 0, res.stderr
     for name in ("summary.json", "errors.png", "path.png", "voltages.png", "currents.png"):
         assert (out / name).stat().st_size > 0

@@ -23,6 +23,7 @@ PAPER_PATH = SCENARIO_DIR / "fu2018_circle.yaml"
 
 def _scenario(**changes):
     data = yaml.safe_load(PAPER_PATH.read_text())
+    data["render"] = {"enabled": False}  # tests/test_render.py covers frames and video
     data.update(changes)
     return parse_scenario(data, str(PAPER_PATH)), yaml.safe_dump(data)
 
@@ -72,7 +73,7 @@ def _start(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "run"
     child = subprocess.Popen(
         [sys.executable, "-m", "nh_mj.cli", "run", str(PAPER_PATH), "--out", str(out),
-         "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--quiet", "--no-render"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = out / "run.mcap"
     deadline = time.monotonic() + 120
     # Half way: the 20 s run writes ~6 MB; wait for a third of it to be on disk.

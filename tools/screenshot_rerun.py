@@ -3,7 +3,7 @@
     python tools/screenshot_rerun.py [RUN] [--out docs/rerun_screenshot.png]
 
 RUN is a run folder, an ``.mcap`` log or an ``.rrd`` recording; without it, the paper's
-scenario (20 s on the circle, ideal plant, 1 kHz) is simulated and logged first. Needs
+scenario (scenarios/fu2018_circle.yaml: MuJoCo robot, rendered camera) is run first. Needs
 ``xvfb-run`` and a Vulkan or GL driver (Debian: ``apt-get install xvfb mesa-vulkan-drivers``;
 llvmpipe is enough). Rerun's analytics stay off: 0.41 has no environment switch for them
 other than ``CI``, which is set for the viewer.
@@ -19,21 +19,18 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-from nh_mj.io.rerun_view import mcap_to_rrd  # noqa: E402
+from nh_mj.io.rerun_view import mcap_to_rrd
+from nh_mj.io.scenario import load_scenario
+from nh_mj.runner import REPO_ROOT, SCENARIO_DIR, run_scenario
 
 WINDOW = "1400x900"  # logical points; the PNG is twice that on a scale-2 display
 VIEWER_TIMEOUT_S = 180.0
 
 
-def paper_run_log(path: Path) -> None:
-    """Log the paper's 20 s circle scenario to ``path``, as the log tests do."""
-    sys.path.insert(0, str(REPO / "tests"))
-    from ideal_run_log import write_ideal_run_log
-
-    write_ideal_run_log(path, 20.0)
+def paper_run(out_dir: Path) -> None:
+    """Run the paper's scenario into ``out_dir``, as ``nh-mj run fu2018_circle`` does."""
+    scenario, source = load_scenario(SCENARIO_DIR / "fu2018_circle.yaml")
+    run_scenario(scenario, source, out_dir, progress=False)
 
 
 def screenshot(rrd: Path, out: Path) -> None:
@@ -52,12 +49,12 @@ def screenshot(rrd: Path, out: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", nargs="?", type=Path, help="run folder, .mcap or .rrd")
-    parser.add_argument("--out", type=Path, default=REPO / "docs" / "rerun_screenshot.png")
+    parser.add_argument("--out", type=Path, default=REPO_ROOT / "docs" / "rerun_screenshot.png")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         rrd = Path(tmp) / "run.rrd"
         if args.run is None:
-            paper_run_log(Path(tmp) / "run.mcap")
+            paper_run(Path(tmp))
             mcap_to_rrd(Path(tmp), rrd)
         elif args.run.suffix == ".rrd":
             rrd = args.run

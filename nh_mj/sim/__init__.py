@@ -1,4 +1,8 @@
-"""Simulation: the MJCF robot, the DC-motor engine plugin, the dm_control task."""
+"""Simulation: the MJCF robot, the DC-motor engine plugin, the dm_control task, rendering.
+
+Kept light: ``import mujoco`` imports ``nh_mj.sim.dcmotor`` through the plugin entry point,
+so nothing here may import mujoco, dm_control or a GL library (see :mod:`nh_mj.sim.gl`).
+"""
 
 import os
 

@@ -16,11 +16,15 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from nh_mj.sim import gl  # noqa: F401  (the GL backend, before dm_control is imported)
+
+# isort: split
 import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
-from dm_control.rl import control
+from dm_control.rl.control import Environment
+from dm_control.rl.control import PhysicsError as PhysicsError  # re-exported for the runner
 from dm_control.suite import base
 from dm_env import specs
 
@@ -250,7 +254,7 @@ class TrackingTask(base.Task):
 
 
 def make_environment(model: mujoco.MjModel, task: TrackingTask, duration: float,
-                     substeps: int) -> control.Environment:
+                     substeps: int) -> Environment:
     """The dm_control Environment: ``substeps`` physics steps per control step."""
     physics = DiffDrivePhysics.from_model(wrapper.MjModel(model))
-    return control.Environment(physics, task, time_limit=duration, n_sub_steps=substeps)
+    return Environment(physics, task, time_limit=duration, n_sub_steps=substeps)
