@@ -25,6 +25,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from nh_mj.core.controller import ControllerGains, ControlStep, FuController
@@ -97,7 +98,7 @@ class Setup:
 
     scenario: Scenario
     model_path: Path
-    model: object  # mujoco.MjModel
+    model: mujoco.MjModel
     mjcf: str
     true_params: PlantParams
     controller_params: PlantParams

@@ -169,3 +169,16 @@ def test_wheels_neither_slip_nor_creep_on_the_circle(model: mujoco.MjModel) -> N
     # Longitudinal: the wheels roll on P less half their penetration (≈ 6 µm): slip ratio
     # ≈ 6e-5; measured 1.4e-4 to 1.6e-4 with the soft-friction creep under the drive torque.
     assert np.max(np.abs(slip)) < 3e-4
+
+
+def test_chassis_axes_match_mujocos_rotation_matrix() -> None:
+    rng = np.random.default_rng(4)
+    for quat in rng.normal(size=(20, 4)):
+        quat /= np.linalg.norm(quat)
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        rot = rot.reshape(3, 3)
+        axle, forward, z_row = rm.chassis_axes(quat)
+        np.testing.assert_allclose(axle, rot[:, 0], atol=1e-12)
+        np.testing.assert_allclose(forward, rot[:, 1], atol=1e-12)
+        np.testing.assert_allclose(z_row, rot[2], atol=1e-12)

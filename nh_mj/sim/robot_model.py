@@ -13,6 +13,8 @@ is typed a second time.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -193,26 +195,40 @@ def _root_address(model: mujoco.MjModel) -> tuple[int, int]:
     return int(model.jnt_qposadr[joint]), int(model.jnt_dofadr[joint])
 
 
-def _chassis_rotation(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Chassis orientation (3×3, columns = local axes in world) from qpos, not from xmat,
-    so it is current right after ``mj_step`` (xmat then lags one step behind)."""
-    qadr, _ = _root_address(model)
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, data.qpos[qadr + 3:qadr + 7])
-    return rot.reshape(3, 3)
+def chassis_axes(quat: Sequence[float]) -> tuple[tuple[float, float, float], ...]:
+    """The chassis axle axis a (local +x) and forward axis f (local +y) in the world frame,
+    and the world-z row r of its rotation matrix, from the free joint's unit quaternion
+    (w, x, y, z) in qpos (current right after ``mj_step``, unlike xmat)."""
+    w, x, y, z = (float(c) for c in quat)
+    axle = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
+    forward = (2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x))
+    z_row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+    return axle, forward, z_row
+
+
+def heading(quat: Sequence[float]) -> float:
+    """θ = atan2(−f_x, f_y) ∈ (−π, π] (rad), f the chassis forward axis in world."""
+    _, f, _ = chassis_axes(quat)
+    return math.atan2(-f[0], f[1])
+
+
+def planar_velocity(quat: Sequence[float], qvel: Sequence[float]) -> tuple[float, float]:
+    """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s) from the free joint's
+    quaternion and its 6 velocities (world-frame linear, local-frame angular)."""
+    _, f, r = chassis_axes(quat)
+    vx, vy, vz, wx, wy, wz = (float(c) for c in qvel)
+    return vx * f[0] + vy * f[1] + vz * f[2], r[0] * wx + r[1] * wy + r[2] * wz
 
 
 def pose(model: mujoco.MjModel, data: mujoco.MjData, theta_ref: float | None = None
          ) -> np.ndarray:
     """q = (x, y, θ) of O in the world frame (m, m, rad), from ``data.qpos``.
 
-    θ is the heading of the robot's forward axis, θ = atan2(−f_x, f_y) with f the chassis
-    +y axis in world; it lies in (−π, π], or, given ``theta_ref``, is the 2π-representative
-    nearest to it (pass the previous θ to get a continuous heading).
+    θ (see :func:`heading`) lies in (−π, π], or, given ``theta_ref``, is the
+    2π-representative nearest to it (pass the previous θ to get a continuous heading).
     """
     qadr, _ = _root_address(model)
-    forward = _chassis_rotation(model, data)[:, 1]
-    theta = float(np.arctan2(-forward[0], forward[1]))
+    theta = heading(data.qpos[qadr + 3:qadr + 7])
     if theta_ref is not None:
         theta = theta_ref + float(np.remainder(theta - theta_ref + np.pi, 2 * np.pi) - np.pi)
     return np.array([data.qpos[qadr], data.qpos[qadr + 1], theta])
@@ -220,17 +236,15 @@ def pose(model: mujoco.MjModel, data: mujoco.MjData, theta_ref: float | None = N
 
 def body_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s), from ``data.qvel``."""
-    _, vadr = _root_address(model)
-    rot = _chassis_rotation(model, data)
-    linear = data.qvel[vadr:vadr + 3]           # world frame, velocity of O
-    angular = rot @ data.qvel[vadr + 3:vadr + 6]  # local frame -> world
-    return np.array([float(linear @ rot[:, 1]), float(angular[2])])
+    qadr, vadr = _root_address(model)
+    return np.array(planar_velocity(data.qpos[qadr + 3:qadr + 7], data.qvel[vadr:vadr + 6]))
 
 
 def lateral_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     """Velocity of O along the axle (m/s): the nonholonomic constraint says it is zero."""
-    _, vadr = _root_address(model)
-    return float(data.qvel[vadr:vadr + 3] @ _chassis_rotation(model, data)[:, 0])
+    qadr, vadr = _root_address(model)
+    axle, _, _ = chassis_axes(data.qpos[qadr + 3:qadr + 7])
+    return float(np.dot(axle, data.qvel[vadr:vadr + 3]))
 
 
 def wheel_speeds(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

@@ -68,20 +68,14 @@ class DiffDrivePhysics(dm_mujoco.Physics):
     def _addresses(self) -> dict:
         return self._nh_addr
 
-    def _axes(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-        """The chassis forward axis f (local +y) in world, and the world-z row of its
-        rotation matrix, from the free joint's quaternion (w, x, y, z) in qpos."""
+    def _quat(self) -> list[float]:
         i = self._nh_addr["qpos"] + 3
-        w, x, y, z = self.data.ptr.qpos[i:i + 4].tolist()
-        forward = (2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x))
-        z_row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
-        return forward, z_row
+        return self.data.ptr.qpos[i:i + 4].tolist()
 
     def pose(self) -> tuple[float, float, float]:
-        """q = (x, y, θ) of O (m, m, rad); θ = atan2(−f_x, f_y) ∈ (−π, π], f the forward axis."""
-        f, _ = self._axes()
+        """q = (x, y, θ) of O (m, m, rad), θ ∈ (−π, π] (:func:`robot_model.heading`)."""
         x, y = self.position()
-        return x, y, math.atan2(-f[0], f[1])
+        return x, y, robot_model.heading(self._quat())
 
     def position(self) -> tuple[float, float]:
         """(x, y) of O (m)."""
@@ -91,11 +85,8 @@ class DiffDrivePhysics(dm_mujoco.Physics):
 
     def body_velocity(self) -> tuple[float, float]:
         """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s)."""
-        f, z_row = self._axes()
         i = self._nh_addr["qvel"]
-        vx, vy, vz, wx, wy, wz = self.data.ptr.qvel[i:i + 6].tolist()  # angular: local frame
-        return (vx * f[0] + vy * f[1] + vz * f[2],
-                z_row[0] * wx + z_row[1] * wy + z_row[2] * wz)
+        return robot_model.planar_velocity(self._quat(), self.data.ptr.qvel[i:i + 6].tolist())
 
     def wheel_speeds(self) -> tuple[float, float]:
         """Joint speeds of wheels 1 and 2 (rad/s); positive rolls forward."""
