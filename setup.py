@@ -32,14 +32,16 @@ class BuildSharedLibrary(build_ext):
 
 
 class BuildWithModels(build_py):
-    """build_py that also ships the MJCF models (models/ at the repository root) inside the
-    package as nh_mj/models/, where a regular install's nh_mj.sim.robot_model finds them."""
+    """build_py that also ships the MJCF models and the scenarios (models/, scenarios/ at
+    the repository root) inside the package as nh_mj/models/ and nh_mj/scenarios/, where a
+    regular install's nh_mj.sim.robot_model and nh_mj.runner find them."""
 
     def run(self) -> None:
         super().run()
         if not self.editable_mode:
-            shutil.copytree("models", os.path.join(self.build_lib, "nh_mj", "models"),
-                            dirs_exist_ok=True)
+            for folder in ("models", "scenarios"):
+                shutil.copytree(folder, os.path.join(self.build_lib, "nh_mj", folder),
+                                dirs_exist_ok=True)
 
 
 setup(

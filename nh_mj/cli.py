@@ -51,12 +51,13 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from nh_mj.io.scenario import ScenarioError, load_scenario
+    from nh_mj.runner import resolve
 
     status = EXIT_OK
     for arg in args.scenario:
         path = _resolve_scenario_arg(arg)
-        try:
-            load_scenario(path)
+        try:  # the same checks as run: the file, then the model, the gains and the LMI
+            resolve(load_scenario(path)[0], str(path))
         except ScenarioError as exc:
             print(f"nh-mj: error: {exc}", file=sys.stderr)
             status = EXIT_USAGE
@@ -109,7 +110,6 @@ def _warn(message: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from nh_mj.core.lmi import LMIInfeasibleError
     from nh_mj.io.scenario import ScenarioError, load_scenario
 
     path = _resolve_scenario_arg(args.scenario)
@@ -131,9 +131,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"nh-mj: {path}: {scenario.description}")
     try:
         result = run_scenario(scenario, source, out_dir, progress=not args.quiet,
-                              log=not args.no_log, viewer=args.viewer, warn=_warn)
-    except LMIInfeasibleError as exc:
-        return _fail(f"{path}: controller.lmi: {exc}", EXIT_USAGE)
+                              log=not args.no_log, viewer=args.viewer, warn=_warn,
+                              file=str(path))
+    except ScenarioError as exc:
+        return _fail(str(exc), EXIT_USAGE)
     except RenderUnavailable as exc:
         return _fail(f"{path}: {exc}", EXIT_USAGE)
     except RenderSetupError as exc:

@@ -29,19 +29,27 @@ import mujoco
 import numpy as np
 
 from nh_mj.core.controller import ControllerGains, ControlStep, FuController
-from nh_mj.core.lmi import LMIOptions
+from nh_mj.core.lmi import LMIInfeasibleError, LMIOptions, LMISolverError
 from nh_mj.core.metrics import TrackingMetrics, tracking_metrics
 from nh_mj.core.params import PlantParams
 from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
 from nh_mj.core.reference import Reference, make_reference
 from nh_mj.io.mcap_log import RunLog, run_metadata
 from nh_mj.io.plots import write_plots
-from nh_mj.io.scenario import Render, Scenario, curve_of, load_scenario
+from nh_mj.io.scenario import Render, Scenario, ScenarioError, curve_of, load_scenario
 from nh_mj.io.video import VideoWriter, encode_jpeg
 from nh_mj.sim import robot_model
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
 from nh_mj.sim.policy import ControllerPolicy
-from nh_mj.sim.render import Renderer, RenderSettings, RenderUnavailable, Viewer, gl_problem
+from nh_mj.sim.render import (
+    Renderer,
+    RenderSettings,
+    RenderSetupError,
+    RenderUnavailable,
+    Viewer,
+    check_settings,
+    gl_problem,
+)
 from nh_mj.sim.task import (
     DiffDrivePhysics,
     Environment,
@@ -53,7 +61,9 @@ from nh_mj.sim.task import (
 )
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SCENARIO_DIR = REPO_ROOT / "scenarios"
+# scenarios/ of the checkout, or the copy a regular (non-editable) install ships in nh_mj/
+SCENARIO_DIR = next((d for d in (REPO_ROOT / "scenarios", REPO_ROOT / "nh_mj" / "scenarios")
+                     if d.is_dir()), REPO_ROOT / "scenarios")
 MODELS_DIR = robot_model.MODEL_DIR.parent  # models/ of the checkout, or of the installed package
 
 
@@ -116,32 +126,76 @@ def model_path_of(scenario: Scenario) -> Path:
     return Path(name)
 
 
-def resolve(scenario: Scenario) -> Setup:
-    """Build the robot and the controller of a scenario (no stepping)."""
+def _known_models() -> str:
+    return ", ".join(sorted(d.name for d in MODELS_DIR.iterdir() if (d / "scene.xml").is_file()))
+
+
+def current_loop_bound(L: float, R: float, rate: float) -> float:
+    """The largest stable Λ (Ω) of the current loop sampled at ``rate`` (Hz) with a
+    zero-order hold: 2R / (1 − e^(−R Ts/L)) (controller notes §6)."""
+    return 2.0 * R / -math.expm1(-R / (L * rate))
+
+
+def resolve(scenario: Scenario, file: str = "scenario") -> Setup:
+    """Build the robot and the controller of a scenario (no stepping).
+
+    Raises ScenarioError, one line naming ``file`` and the key, for what only the compiled
+    model, the sampled current loop or the LMI can tell (a missing model, a gain above the
+    sampling bound, an infeasible LMI, a camera the model lacks).
+    """
+    path = model_path_of(scenario)
+    if not path.is_file():
+        raise ScenarioError(file, "robot.model", f"no model folder {scenario.robot.model!r} "
+                            f"under models/ and no file {path}; known models: {_known_models()}")
     m = scenario.motors
     build = RobotBuild(
-        model_path=model_path_of(scenario), payload_mass=scenario.robot.payload.mass,
+        model_path=path, payload_mass=scenario.robot.payload.mass,
         payload_offset=scenario.robot.payload.offset,
         wheel_friction=scenario.robot.wheel_friction,
         wheel_damping=scenario.robot.wheel_damping,
         motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
         timestep=scenario.physics.timestep)
-    model, mjcf = build_model(build)
-    true_params = robot_model.plant_params(model)
+    try:
+        model, mjcf = build_model(build)
+        true_params = robot_model.plant_params(model)
+    except ValueError as exc:
+        raise ScenarioError(file, "robot.model", f"{path} does not compile: "
+                            f"{str(exc).strip().splitlines()[0]}") from None
     mismatch = scenario.controller.model_mismatch.model_dump()
     controller_params = true_params.scaled(**{k: v for k, v in mismatch.items() if v != 1.0})
     lmi = scenario.controller.lmi
     reference = make_reference(curve_of(scenario.reference), D=lmi.D, T=lmi.T)
     g = scenario.controller.gains
+    rate = scenario.controller.rate
+    for motor in (*controller_params.motors, *true_params.motors):
+        if motor.L <= 0.0:
+            raise ScenarioError(file, "motors.L", "the actuator-level law (48) needs L > 0")
+        bound = current_loop_bound(motor.L, motor.R, rate)
+        if g.current_bandwidth * motor.L >= bound:
+            raise ScenarioError(
+                file, "controller.gains.current_bandwidth",
+                f"Λ = {g.current_bandwidth:g} × L = {g.current_bandwidth * motor.L:.3g} Ω is "
+                f"not below the sampled current loop's stability bound {bound:.3g} Ω at "
+                f"{rate:g} Hz (controller notes §6); use less than {bound / motor.L:.0f}")
     gains = ControllerGains(k1=g.k1, gamma=g.gamma, eps_bandwidth=g.eps_bandwidth,
                             current_bandwidth=g.current_bandwidth,
                             lmi=LMIOptions(alpha=lmi.alpha, eps=lmi.eps, solver=lmi.solver))
     supply = float(np.min(model.actuator_ctrlrange[:, 1]))
-    return Setup(scenario=scenario, model_path=build.model_path, model=model, mjcf=mjcf,
+    try:
+        controller = FuController(controller_params, reference, gains, supply=supply)
+    except LMISolverError as exc:
+        raise ScenarioError(file, "controller.lmi.solver", str(exc)) from None
+    except LMIInfeasibleError as exc:
+        raise ScenarioError(file, "controller.lmi", str(exc)) from None
+    if scenario.render.enabled and scenario.plant == "mujoco":
+        try:
+            check_settings(model, render_settings_of(scenario.render))
+        except RenderSetupError as exc:
+            key, _, problem = str(exc).partition(": ")
+            raise ScenarioError(file, f"render.{key}", problem) from None
+    return Setup(scenario=scenario, model_path=path, model=model, mjcf=mjcf,
                  true_params=true_params, controller_params=controller_params,
-                 reference=reference,
-                 controller=FuController(controller_params, reference, gains, supply=supply),
-                 supply=supply)
+                 reference=reference, controller=controller, supply=supply)
 
 
 def _events(scenario: Scenario) -> tuple[Event, ...]:
@@ -184,7 +238,7 @@ def load(scenario: str | Path) -> tuple[Environment, ControllerPolicy]:
     path = Path(scenario)
     if not path.exists() and (SCENARIO_DIR / f"{scenario}.yaml").is_file():
         path = SCENARIO_DIR / f"{scenario}.yaml"
-    return make_environment_and_policy(resolve(load_scenario(path)[0]))
+    return make_environment_and_policy(resolve(load_scenario(path)[0], str(path)))
 
 
 def render_settings_of(render: Render) -> RenderSettings:
@@ -262,6 +316,8 @@ class _Recorder:
 
     def close(self) -> Path | None:
         """Finish the video (and close the viewer); the video's path, or None."""
+        if self.renderer is not None:
+            self.renderer.close()
         if self.viewer is not None:
             self.viewer.close()
         if self.video is None:
@@ -311,12 +367,15 @@ def run_closed_loop(setup: Setup, on_step: Callable[[ControlStep], None],
 
 
 def electrical_energy(steps: list[ControlStep]) -> float:
-    """∫ Σ Vi Ii dt over the run (J), by the trapezoidal rule on the control samples."""
+    """∫ Σ Vi Ii dt over the run (J): each applied voltage held over its control interval
+    (zero-order hold), the current by the trapezoidal rule over that interval."""
     if len(steps) < 2:
         return 0.0
     t = np.array([s.t for s in steps])
-    p = np.array([s.V_applied[0] * s.I[0] + s.V_applied[1] * s.I[1] for s in steps])
-    return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+    V = np.array([s.V_applied for s in steps])
+    current = np.array([s.I for s in steps])
+    held = np.sum(V[:-1] * 0.5 * (current[:-1] + current[1:]), axis=1)
+    return float(np.sum(held * np.diff(t)))
 
 
 def checks_of(scenario: Scenario, steps: list[ControlStep],
@@ -471,17 +530,19 @@ def _open_log(setup: Setup, source: str, out_dir: Path) -> RunLog:
 
 def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
                  progress: bool = True, log: bool = True, viewer: bool = False,
-                 warn: Callable[[str], None] | None = None) -> RunResult:
+                 warn: Callable[[str], None] | None = None,
+                 file: str = "scenario") -> RunResult:
     """Run a validated scenario into ``out_dir``: summary.json, plots, (if ``log`` and the
     scenario's outputs.log) run.mcap and (if render.enabled) video.mp4.
 
     ``viewer``: also show the run in MuJoCo's interactive viewer, paced to real time (a
     display is needed). ``warn`` receives each note for the user (one line each: why there
     is no video, ...); they also go to the log and to summary.json. RenderUnavailable
-    when rendering cannot work and render.optional is false. KeyboardInterrupt is re-raised
+    when rendering cannot work and render.optional is false; ScenarioError (naming ``file``)
+    from :func:`resolve`, before anything is written. KeyboardInterrupt is re-raised
     after the log is finalised and the summary and plots of the steps so far are written.
     """
-    setup = resolve(scenario)
+    setup = resolve(scenario, file)
     out_dir.mkdir(parents=True, exist_ok=True)
     render = scenario.render.enabled
     problem = gl_problem() if render and scenario.plant == "mujoco" else None

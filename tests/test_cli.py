@@ -47,6 +47,26 @@ BAD = {
                      "reference: heading rate u1d = d(t) reaches zero or changes sign"),
     "unknown reference": (_paper(reference={"kind": "spiral"}), "reference.kind: must be"),
     "malformed YAML": ("duration: [1, 2\n", "is not valid YAML (line"),
+    "duplicate key": (yaml.safe_dump(PAPER) + "duration: 5.0\n",
+                      "key 'duration' is given twice"),
+    "unknown model": (_paper(robot={"model": "nosuch"}),
+                      "robot.model: no model folder 'nosuch' under models/"),
+    "unknown solver": (_paper(controller={"lmi": {"solver": "NOSOLVER"}}),
+                       "controller.lmi.solver: 'NOSOLVER' is not an installed cvxpy solver"),
+    "infeasible LMI": (_paper(controller={"lmi": {"alpha": 50.0}}),
+                       "controller.lmi: LMI (23) is infeasible"),
+    "current loop above the sampling bound": (
+        _paper(controller={"gains": {"current_bandwidth": 3000.0}}),
+        "controller.gains.current_bandwidth: Λ = 3000 × L = 15 Ω is not below"),
+    "camera typo": (_paper(render={"enabled": True, "camera": "folow"}),
+                    "render.camera: no camera 'folow'"),
+    "noise without measured state": (_paper(sensor_noise={"pose": [0.01, 0.0, 0.0]}),
+                                     "sensor_noise: has no effect while"),
+    "disturbance on the ideal plant": (
+        _paper(plant="ideal", disturbances=[{"kind": "push", "t": 1.0, "force": [1, 0]}]),
+        "disturbances: not part of plant 'ideal'"),
+    "timestep too large": (_paper(physics={"timestep": 1.0}, controller={"rate": 1.0}),
+                           "physics.timestep: must be <= 0.01, got 1.0"),
     "not a mapping": ("- 1\n- 2\n", "must be a YAML mapping"),
 }
 
@@ -71,9 +91,10 @@ def test_missing_file_is_one_line(tmp_path):
 
 
 def test_diverging_run_stops_with_exit_1_and_keeps_its_files(tmp_path):
-    """Λ far above the sampling bound 2R/(1 − e^(−R Ts/L)) ≈ 11 Ω destabilises the current
-    loop; the abort bound stops the run and the summary of the steps so far is written."""
-    data = _paper(duration=5.0, controller={"gains": {"current_bandwidth": 4000.0}},
+    """A 12 V supply with the 5:1 gear cannot give the back-EMF at the circle's speed plus
+    the law's demand: the robot falls behind; the abort bound stops the run and the
+    summary, plots and log of the steps so far are kept."""
+    data = _paper(duration=5.0, motors={"supply": 12.0},
                   expect={"abort_error": 2.0, "max_error": [{"after": 4.0, "max": 1.0}]})
     data["render"] = {"enabled": False}
     out = tmp_path / "run"

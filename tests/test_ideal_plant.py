@@ -78,3 +78,22 @@ def test_ellipse_zero_order_hold_leaves_an_error_first_order_in_the_sample_time(
     assert residual[None] < 1e-8
     assert residual[1000.0] < 5e-4
     assert residual[1000.0] / residual[2000.0] == pytest.approx(2.0, rel=0.15)
+
+
+def test_electrical_energy_balances_losses_and_stored_energy():
+    """Energy in = ∫ R I² dt + kinetic energy + magnetic energy at the end (from rest, no
+    friction in the ideal model): the runner's ZOH energy integral against the balance.
+    At 10 kHz, so that the trapezoid's O(dt²) error over the 5 ms current rise (1e-4 of
+    the total at 1 kHz) stays below the bound."""
+    from nh_mj.runner import electrical_energy
+
+    ctrl = FuController(PARAMS, PAPER_CIRCLE, supply=48.0)
+    run = simulate(IdealPlant(PARAMS, supply=48.0), ctrl, initial_state(Q0), 1.0,
+                   control_rate=10000.0)
+    r, (m1, m2) = PARAMS.robot, PARAMS.motors
+    current, t = run.signal("I"), run.t
+    loss = np.trapezoid(m1.R * current[:, 0] ** 2 + m2.R * current[:, 1] ** 2, t)
+    v1, v2 = run.states[-1, 3], run.states[-1, 4]
+    stored = (0.5 * r.m * v1**2 + 0.5 * r.I0 * v2**2
+              + 0.5 * (m1.L * current[-1, 0] ** 2 + m2.L * current[-1, 1] ** 2))
+    assert electrical_energy(run.steps) == pytest.approx(loss + stored, rel=1e-5)

@@ -77,3 +77,20 @@ def test_same_scenario_gives_the_same_record_bit_for_bit():
     a = _run(load_scenario(SCENARIO_DIR / "sensor_noise.yaml")[0])
     b = _run(load_scenario(SCENARIO_DIR / "sensor_noise.yaml")[0])
     assert a == b  # dataclass equality: every field of every step, exact floats
+
+
+def test_episodes_of_one_environment_are_identical():
+    """reset() undoes the previous episode's disturbances (payload, friction)."""
+    import nh_mj
+
+    env, policy = nh_mj.load(SCENARIO_DIR / "payload_step.yaml")
+    records = []
+    for _ in range(2):
+        steps = []
+        policy.on_step = steps.append
+        time_step = env.reset()
+        while not time_step.last():
+            time_step = env.step(policy(time_step))
+        records.append(steps)
+    assert records[0] == records[1]
+    assert env.physics.model.body_mass[env.physics.model.name2id("payload_drop", "body")] == 3.0

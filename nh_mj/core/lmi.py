@@ -37,6 +37,10 @@ class LMIInfeasibleError(RuntimeError):
     """The LMI (23) has no solution for the requested D, T and margin."""
 
 
+class LMISolverError(ValueError):
+    """The requested cvxpy solver is not installed."""
+
+
 @dataclass(frozen=True)
 class LMIOptions:
     """Options of the gain design.
@@ -109,6 +113,9 @@ def hinf_norm(sys: ErrorDynamics, K: np.ndarray, n_freq: int = 4000) -> float:
 def _solve(sys: ErrorDynamics, options: LMIOptions) -> LMIDesign:
     import cvxpy as cp  # imported here: it is slow to import and most runs hit the cache
 
+    if options.solver not in cp.installed_solvers():
+        raise LMISolverError(f"{options.solver!r} is not an installed cvxpy solver; "
+                             f"installed: {', '.join(cp.installed_solvers())}")
     m = sys.n - 1
     W = cp.Variable((m, m), symmetric=True)
     M = cp.Variable((1, m))

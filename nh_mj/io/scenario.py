@@ -57,7 +57,8 @@ class Robot(_Model):
 class Motors(_Model):
     """Overrides of both motors' parameters; unset fields keep the model's values."""
 
-    L: NonNeg | None = Field(None, description="armature inductance (H)")
+    L: Pos | None = Field(None, description="armature inductance (H); the actuator-level law "
+                          "(48) needs L > 0")
     R: Pos | None = Field(None, description="armature resistance (Ω)")
     Ka: Pos | None = Field(None, description="back-EMF constant (V·s/rad)")
     KN: Pos | None = Field(None, description="torque constant (N·m/A)")
@@ -146,8 +147,9 @@ class InitialState(_Model):
 
 
 class Physics(_Model):
-    timestep: Pos = Field(1e-3, description="MuJoCo timestep (s); the control period must "
-                          "be a whole number of timesteps")
+    timestep: Annotated[float, Field(gt=0.0, le=0.01)] = Field(
+        1e-3, description="MuJoCo timestep (s), at most 10 ms; the control period must be a "
+        "whole number of timesteps")
 
 
 class PayloadStep(_Model):
@@ -175,8 +177,10 @@ Disturbance = Annotated[PayloadStep | FrictionChange | Push, Field(discriminator
 
 class SensorNoise(_Model):
     seed: int = 0
-    pose: Vec3 = Field((0.0, 0.0, 0.0), description="std of x, y (m), θ (rad)")
-    velocity: Vec2 = Field((0.0, 0.0), description="std of v1 (m/s), v2 (rad/s)")
+    pose: tuple[NonNeg, NonNeg, NonNeg] = Field((0.0, 0.0, 0.0),
+                                                description="std of x, y (m), θ (rad)")
+    velocity: tuple[NonNeg, NonNeg] = Field((0.0, 0.0),
+                                            description="std of v1 (m/s), v2 (rad/s)")
     current: NonNeg = Field(0.0, description="std of each current (A)")
     motor_speed: NonNeg = Field(0.0, description="std of each motor speed (rad/s)")
 
@@ -215,7 +219,8 @@ class Scenario(_Model):
     description: str = Field(description="one line, shown by `nh-mj list`")
     plant: Literal["mujoco", "ideal"] = Field("mujoco", description="the MJCF robot, or the "
                                               "paper's ideal model (50)-(52)")
-    duration: Pos = Field(description="s")
+    duration: Annotated[float, Field(gt=0.0, le=600.0)] = Field(
+        description="s, at most 600 (the run's record is kept in memory: ~2 KB per step)")
     robot: Robot = Robot()
     motors: Motors = Motors()
     controller: Controller = Controller()
@@ -229,12 +234,34 @@ class Scenario(_Model):
     expect: Expect = Expect()
 
     @model_validator(mode="after")
-    def _control_period_is_whole_steps(self) -> Scenario:
+    def _consistent(self) -> Scenario:
+        """Checks across sections; the message starts with the key path it is about."""
         steps = 1.0 / (self.controller.rate * self.physics.timestep)
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ValueError(
                 f"controller.rate: {self.controller.rate:g} Hz is not a whole number of "
                 f"physics timesteps of {self.physics.timestep:g} s")
+        if self.render.enabled and self.render.fps > self.controller.rate:
+            raise ValueError(f"render.fps: {self.render.fps:g} is above controller.rate = "
+                             f"{self.controller.rate:g} Hz (frames are taken at control steps)")
+        for i, d in enumerate(self.disturbances):
+            if d.t > self.duration:
+                raise ValueError(f"disturbances[{i}].t: {d.t:g} s is after the end of the run "
+                                 f"(duration = {self.duration:g} s)")
+        if self.sensor_noise is not None and self.controller.perfect_state:
+            raise ValueError("sensor_noise: has no effect while controller.perfect_state is "
+                             "true; set controller.perfect_state: false")
+        if self.plant == "ideal":
+            unused = [key for key, used in (
+                ("disturbances", bool(self.disturbances)),
+                ("sensor_noise", self.sensor_noise is not None),
+                ("controller.perfect_state", not self.controller.perfect_state),
+                ("robot.wheel_friction", self.robot.wheel_friction is not None),
+                ("robot.wheel_damping", self.robot.wheel_damping is not None),
+                ("robot.payload", self.robot.payload.mass > 0.0)) if used]
+            if unused:
+                raise ValueError(f"{unused[0]}: not part of plant 'ideal' (the paper's model "
+                                 "(50)-(52)); remove it or use plant: mujoco")
         return self
 
     @property
@@ -315,6 +342,21 @@ def parse_scenario(data: Any, file: str) -> Scenario:
     return scenario
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader that refuses a key given twice in one mapping (YAML would keep
+    the last one silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def load_scenario(path: str | Path) -> tuple[Scenario, str]:
     """Read and validate a scenario file; returns the scenario and the text as given."""
     path = Path(path)
@@ -323,7 +365,7 @@ def load_scenario(path: str | Path) -> tuple[Scenario, str]:
     except OSError as exc:
         raise ScenarioError(str(path), "", f"cannot be read ({exc.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""

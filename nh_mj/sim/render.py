@@ -168,6 +168,18 @@ def _new_geom(scene: mujoco.MjvScene) -> mujoco.MjvGeom | None:
     return scene.geoms[scene.ngeom - 1]
 
 
+def check_settings(model: mujoco.MjModel, settings: RenderSettings) -> int:
+    """The camera id of ``settings`` in ``model``; RenderSetupError for a camera the model
+    lacks or an image larger than its offscreen buffer (visual/global offwidth, offheight)."""
+    cam = camera_id(model, settings.camera)
+    buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
+    if settings.width > buffer[0] or settings.height > buffer[1]:
+        raise RenderSetupError(
+            f"width, height: {settings.width}x{settings.height} exceeds the model's "
+            f"offscreen buffer {buffer[0]}x{buffer[1]} (visual/global offwidth, offheight)")
+    return cam
+
+
 class Renderer:
     """Offscreen frames of a dm_control physics from one camera, with the decorations.
 
@@ -183,12 +195,7 @@ class Renderer:
             raise RenderUnavailable(problem)
         self.settings = settings
         model = physics.model.ptr
-        cam = camera_id(model, settings.camera)
-        buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
-        if settings.width > buffer[0] or settings.height > buffer[1]:
-            raise RenderSetupError(
-                f"width, height: {settings.width}x{settings.height} exceeds the model's "
-                f"offscreen buffer {buffer[0]}x{buffer[1]} (visual/global offwidth, offheight)")
+        cam = check_settings(model, settings)
         self.decorations = Decorations(model, reference, settings)
         try:
             self.camera = dm_mujoco.Camera(
@@ -212,6 +219,13 @@ class Renderer:
     def render(self) -> np.ndarray:
         """The camera image now: (height, width, 3) uint8 RGB, row 0 at the top."""
         return self.camera.render(render_flag_overrides=dict(self._flags))
+
+    def close(self) -> None:
+        """Free the camera's scene now rather than at garbage collection (as dm_control's
+        own Physics.render does with its cameras). The GL context is the physics'."""
+        if self.camera is not None:
+            self.camera._scene.free()
+            self.camera = None
 
     def segmentation(self) -> np.ndarray:
         """(height, width, 2) int32: per pixel the object id and its mjtObj type, (−1, −1)

@@ -64,6 +64,18 @@ class DiffDrivePhysics(dm_mujoco.Physics):
             "wheel_geoms": [mujoco.mj_name2id(m, _OBJ.mjOBJ_GEOM, g)
                             for g in robot_model.WHEEL_GEOMS],
         }
+        # What disturbances change in the model, as compiled: each episode starts from it.
+        drop, geoms = self._nh_addr["drop"], self._nh_addr["wheel_geoms"]
+        self._nh_compiled = (m.body_pos[drop].copy(), float(m.body_mass[drop]),
+                             m.body_inertia[drop].copy(), m.geom_friction[geoms].copy())
+
+    def restore_model(self) -> None:
+        """Undo the disturbances' changes to the model (payload, wheel friction)."""
+        m = self.model.ptr
+        drop, geoms = self._nh_addr["drop"], self._nh_addr["wheel_geoms"]
+        pos, mass, inertia, friction = self._nh_compiled
+        m.body_pos[drop], m.body_mass[drop], m.body_inertia[drop] = pos, mass, inertia
+        m.geom_friction[geoms] = friction
 
     def _addresses(self) -> dict:
         return self._nh_addr
@@ -154,7 +166,11 @@ class DiffDrivePhysics(dm_mujoco.Physics):
 @dataclass(frozen=True)
 class Event:
     """A disturbance at time t (s). ``kind`` and ``value``: payload_step (mass kg, offset
-    x, y, z m), friction_change (friction), push (force x, y N, for ``duration`` s)."""
+    x, y, z m), friction_change (friction), push (force x, y N, for ``duration`` s).
+
+    Applied before the first physics step at or after t. dm_control's step has by then
+    computed that step's positions (mj_step1), so the change acts from the next physics
+    step on: one timestep late, which the log's event time (the control step) shows."""
 
     t: float
     kind: str
@@ -193,6 +209,8 @@ class TrackingTask(base.Task):
         self._active_push_until = -math.inf
 
     def initialize_episode(self, physics: DiffDrivePhysics) -> None:
+        physics.restore_model()  # a previous episode's disturbances are gone
+        physics.push((0.0, 0.0))
         physics.set_pose(self.initial_pose, self.initial_velocity)
         self._rng = np.random.default_rng(self.sensors.seed)
         self._pending = sorted(self.events, key=lambda e: e.t)
