@@ -34,6 +34,7 @@ from nh_mj.core.metrics import TrackingMetrics, tracking_metrics
 from nh_mj.core.params import PlantParams
 from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
 from nh_mj.core.reference import Reference, make_reference
+from nh_mj.io.lmi_cache import cached_design
 from nh_mj.io.mcap_log import RunLog, run_metadata
 from nh_mj.io.plots import write_plots
 from nh_mj.io.scenario import Render, Scenario, ScenarioError, curve_of, load_scenario
@@ -182,7 +183,9 @@ def resolve(scenario: Scenario, file: str = "scenario") -> Setup:
                             lmi=LMIOptions(alpha=lmi.alpha, eps=lmi.eps, solver=lmi.solver))
     supply = float(np.min(model.actuator_ctrlrange[:, 1]))
     try:
-        controller = FuController(controller_params, reference, gains, supply=supply)
+        design = cached_design(3, reference.band.D, reference.band.T, gains.lmi)
+        controller = FuController(controller_params, reference, gains, supply=supply,
+                                  design=design)
     except LMISolverError as exc:
         raise ScenarioError(file, "controller.lmi.solver", str(exc)) from None
     except LMIInfeasibleError as exc:

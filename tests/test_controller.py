@@ -163,3 +163,27 @@ def test_lyapunov_derivative_identity_and_sign(closed_loop):
         assert fd == pytest.approx(analytic, rel=1e-5, abs=1e-9)
         if st.t > 0.0 and st.lyapunov[4] > 1e-12:
             assert analytic < 0.0
+
+
+def test_istar_dot_uses_the_controllers_own_model_when_it_is_wrong():
+    """With m, I0 20 % off, İ* is the derivative of I* along the motion the controller's
+    model predicts (v̇ from its m, I0 at the measured current), not along the true one."""
+    model = PARAMS.scaled(m=1.2, I0=0.8)
+    ctrl = FuController(model, make_reference(REFERENCES["ellipse"]))
+    plant, believed = IdealPlant(PARAMS), IdealPlant(model)
+    q0 = ctrl.reference.sample(0.0).qd
+    run = simulate(plant, ctrl, initial_state((q0[0] + 1.0, q0[1], q0[2] + 0.5)), 3.0,
+                   control_rate=None, record_rate=10.0)
+    h, worst, gap = 1e-5, 0.0, 0.0
+    for st, s in zip(run.steps, run.states, strict=True):
+        rates = {}
+        for name, p in (("model", believed), ("true", plant)):
+            sdot = p.rhs(s, st.V)
+            plus = _evaluate(ctrl, plant, st.t + h, s + h * sdot).I_star
+            minus = _evaluate(ctrl, plant, st.t - h, s - h * sdot).I_star
+            rates[name] = (np.array(plus) - np.array(minus)) / (2 * h)
+        scale = max(np.max(np.abs(rates["model"])), 1e-3)
+        worst = max(worst, np.max(np.abs(np.array(st.I_star_dot) - rates["model"])) / scale)
+        gap = max(gap, np.max(np.abs(rates["true"] - rates["model"])) / scale)
+    assert worst < 1e-6
+    assert gap > 1e-3  # the two directions do differ: the test can tell them apart

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
-from nh_mj.core import lmi
 from nh_mj.core.chained import ErrorDynamics
 from nh_mj.core.lmi import LMIInfeasibleError, LMIOptions, design_gain
 
@@ -13,7 +14,7 @@ from nh_mj.core.lmi import LMIInfeasibleError, LMIOptions, design_gain
 @pytest.mark.parametrize(("n", "D", "T", "alpha"), [
     (3, 1.0, 0.5, 0.5), (3, -0.8, 0.3, 0.2), (4, 1.0, 0.3, 0.1), (5, 1.0, 0.1, 0.1)])
 def test_solution_satisfies_22_and_condition_2(n, D, T, alpha):
-    d = design_gain(n, D, T, LMIOptions(alpha=alpha), use_disk_cache=False)
+    d = design_gain(n, D, T, LMIOptions(alpha=alpha))
     sys = ErrorDynamics(n=n, D=D, T=T)
     K, P = np.array(d.K).reshape(1, -1), np.array(d.P)
     Acl = sys.A + sys.B @ K
@@ -37,27 +38,32 @@ def test_solution_satisfies_22_and_condition_2(n, D, T, alpha):
 
 def test_paper_example_gain():
     """With D = 1, T = 0.5, α = 0.5 the minimum-‖M‖ gain is K ≈ (−2.85, −4.83) (notes §4)."""
-    d = design_gain(3, 1.0, 0.5, LMIOptions(alpha=0.5), use_disk_cache=False)
+    d = design_gain(3, 1.0, 0.5, LMIOptions(alpha=0.5))
     np.testing.assert_allclose(d.K, (-2.85, -4.83), atol=0.01)
     assert d.status == "optimal"
 
 
 def test_infeasible_design_fails_loudly():
     with pytest.raises(LMIInfeasibleError, match="infeasible"):
-        design_gain(4, 1.0, 0.5, LMIOptions(alpha=0.5), use_disk_cache=False)
+        design_gain(4, 1.0, 0.5, LMIOptions(alpha=0.5))
 
 
-def test_designs_are_cached_on_disk(tmp_path, monkeypatch):
+def test_designs_are_cached_on_disk_and_verified_when_read(tmp_path, monkeypatch):
+    from nh_mj.io import lmi_cache
+
     monkeypatch.setenv("NH_MJ_CACHE_DIR", str(tmp_path))
-    first = lmi._solve(ErrorDynamics(3, 0.9, 0.45), LMIOptions())
-    design_gain.cache_clear()
-    stored = design_gain(3, 0.9, 0.45)
-    assert stored == first and len(list(tmp_path.glob("lmi/*.json"))) == 1
+    first = lmi_cache.cached_design(3, 0.9, 0.45, LMIOptions())
+    [entry] = list(tmp_path.glob("lmi/*.json"))
 
     def fail(*_args):
         raise AssertionError("the cache was not used")
 
-    monkeypatch.setattr(lmi, "_solve", fail)
-    design_gain.cache_clear()
-    assert design_gain(3, 0.9, 0.45) == first  # read back from disk, bit for bit
-    design_gain.cache_clear()
+    monkeypatch.setattr(lmi_cache, "design_gain", fail)
+    # read back from disk, bit for bit
+    assert lmi_cache.cached_design(3, 0.9, 0.45, LMIOptions()) == first
+    # A tampered entry whose gain no longer satisfies (22) is not trusted: it is re-solved.
+    data = json.loads(entry.read_text())
+    data["K"] = [1.0, 1.0]
+    entry.write_text(json.dumps(data))
+    monkeypatch.setattr(lmi_cache, "design_gain", design_gain)
+    assert lmi_cache.cached_design(3, 0.9, 0.45, LMIOptions()) == first

@@ -103,17 +103,24 @@ class FuController:
     ``plant`` is the controller's model of the robot (nominal, or deliberately wrong);
     the true plant is whatever the simulator integrates. ``supply`` (V) is the motor
     driver's limit: the law itself is not changed by it (the paper's law has no
-    saturation), only V_applied is clipped.
+    saturation), only V_applied is clipped. ``design``: the LMI design for the
+    reference's band and ``gains.lmi`` (e.g. from a cache); solved here when None.
     """
 
     def __init__(self, plant: PlantParams, reference: Reference,
-                 gains: ControllerGains = ControllerGains(), supply: float = math.inf) -> None:
+                 gains: ControllerGains = ControllerGains(), supply: float = math.inf,
+                 design: LMIDesign | None = None) -> None:
         self.plant = plant
         self.supply = supply
         self.reference = reference
         self.gains = gains
         band = reference.band
-        self.design: LMIDesign = design_gain(3, band.D, band.T, gains.lmi)
+        if design is None:
+            design = design_gain(3, band.D, band.T, gains.lmi)
+        elif (design.n, design.D, design.T, design.options) != (3, band.D, band.T, gains.lmi):
+            raise ValueError(f"the LMI design is for n = {design.n}, D = {design.D}, "
+                             f"T = {design.T}, {design.options}, not for this reference/gains")
+        self.design: LMIDesign = design
         r, m1, m2 = plant.robot, plant.motors[0], plant.motors[1]
         self._m, self._I0, self._P, self._E = r.m, r.I0, r.P, r.E
         self._b = (m1.gear * m1.KN, m2.gear * m2.KN)  # wheel torque per amp (N·m/A)

@@ -13,24 +13,17 @@ and the decay-rate margin α ≥ 0 (α > 0 makes A + BK + αI satisfy condition 
 closed loop (21) decays at least like e^(−αt)). Pure feasibility would return whatever
 point the solver lands on, with gains that can be arbitrarily large.
 
-Solutions are cached in memory and on disk (``$NH_MJ_CACHE_DIR``, default
-``~/.cache/nh-mj/lmi``), keyed by every input, so a run never re-solves an LMI.
+Pure math: the disk cache of designs is :mod:`nh_mj.io.lmi_cache`.
 """
 
 from __future__ import annotations
 
 import functools
-import hashlib
-import json
-import os
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
 from nh_mj.core.chained import ErrorDynamics
-
-_CACHE_VERSION = 1
 
 
 class LMIInfeasibleError(RuntimeError):
@@ -153,47 +146,24 @@ def _solve(sys: ErrorDynamics, options: LMIOptions) -> LMIDesign:
         objective=float(problem.value), status=problem.status, solver=options.solver)
 
 
-def _cache_dir() -> Path:
-    root = os.environ.get("NH_MJ_CACHE_DIR") or Path.home() / ".cache" / "nh-mj"
-    return Path(root) / "lmi"
-
-
-def _key(sys: ErrorDynamics, options: LMIOptions) -> str:
-    blob = json.dumps({"v": _CACHE_VERSION, "n": sys.n, "D": sys.D.hex(), "T": sys.T.hex(),
-                       "opt": asdict(options)}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:32]
-
-
-def _from_json(d: dict) -> LMIDesign:
-    d = dict(d)
-    d["options"] = LMIOptions(**d["options"])
-    d["K"] = tuple(d["K"])
-    d["P"] = tuple(tuple(r) for r in d["P"])
-    d["closed_loop_eigs"] = tuple(tuple(e) for e in d["closed_loop_eigs"])
-    return LMIDesign(**d)
+def verify(design: LMIDesign) -> None:
+    """Check a design (e.g. one read back from a cache) against (22) and condition 1:
+    LMIInfeasibleError if (22) does not hold at its (K, P) or A + BK is not Hurwitz."""
+    sys = ErrorDynamics(n=design.n, D=design.D, T=design.T)
+    K, P = design.K_array, design.P_array
+    max22 = float(np.max(np.linalg.eigvalsh(lhs_22(sys, K, P))))
+    hurwitz = np.max(np.linalg.eigvals(sys.A + sys.B @ K.reshape(1, -1)).real) < 0.0
+    if not (max22 < 0.0 and hurwitz and np.all(np.linalg.eigvalsh(P) > 0.0)):
+        raise LMIInfeasibleError(f"the design for D = {design.D:g}, T = {design.T:g} does not "
+                                 f"satisfy (22) (max eig {max22:.3g})")
 
 
 @functools.lru_cache(maxsize=64)
-def design_gain(n: int, D: float, T: float, options: LMIOptions = LMIOptions(),
-                use_disk_cache: bool = True) -> LMIDesign:
-    """Solve (23) for the chained system of order n and the band |d − D| < T.
+def design_gain(n: int, D: float, T: float, options: LMIOptions = LMIOptions()) -> LMIDesign:
+    """Solve (23) for the chained system of order n and the band |d − D| < T (kept in
+    memory; :mod:`nh_mj.io.lmi_cache` keeps designs on disk across runs).
 
-    Raises LMIInfeasibleError when there is no solution.
+    Raises LMIInfeasibleError when there is no solution, LMISolverError for a solver
+    cvxpy does not have.
     """
-    sys = ErrorDynamics(n=n, D=float(D), T=float(T))
-    path = _cache_dir() / f"{_key(sys, options)}.json"
-    if use_disk_cache and path.is_file():
-        try:
-            return _from_json(json.loads(path.read_text()))
-        except (ValueError, KeyError, TypeError):
-            pass  # a corrupt or stale entry: solve again and overwrite it
-    design = _solve(sys, options)
-    if use_disk_cache:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".tmp{os.getpid()}")
-            tmp.write_text(json.dumps(asdict(design)))
-            tmp.replace(path)  # atomic: concurrent runs never read a half-written entry
-        except OSError:
-            pass  # a read-only home still gets the design, just not cached
-    return design
+    return _solve(ErrorDynamics(n=n, D=float(D), T=float(T)), options)

@@ -1,0 +1,62 @@
+"""A disk cache of LMI designs, so that a run never re-solves an LMI it has solved.
+
+Entries are JSON files under ``$NH_MJ_CACHE_DIR/lmi`` (default ``~/.cache/nh-mj/lmi``),
+keyed by every input of the design (order, D and T bit for bit, the options, the cvxpy
+version). An entry read back is verified against (22) before it is used; a corrupt,
+stale or failing entry is solved again and overwritten.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+from nh_mj.core.lmi import LMIDesign, LMIInfeasibleError, LMIOptions, design_gain, verify
+
+_VERSION = 2  # of the entry format
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("NH_MJ_CACHE_DIR") or Path.home() / ".cache" / "nh-mj"
+    return Path(root) / "lmi"
+
+
+def _key(n: int, D: float, T: float, options: LMIOptions) -> str:
+    blob = json.dumps({"v": _VERSION, "n": n, "D": float(D).hex(), "T": float(T).hex(),
+                       "opt": asdict(options),
+                       "cvxpy": importlib.metadata.version("cvxpy")}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+def _from_json(d: dict) -> LMIDesign:
+    d = dict(d)
+    d["options"] = LMIOptions(**d["options"])
+    d["K"] = tuple(d["K"])
+    d["P"] = tuple(tuple(r) for r in d["P"])
+    d["closed_loop_eigs"] = tuple(tuple(e) for e in d["closed_loop_eigs"])
+    return LMIDesign(**d)
+
+
+def cached_design(n: int, D: float, T: float, options: LMIOptions) -> LMIDesign:
+    """The design of :func:`nh_mj.core.lmi.design_gain`, from the disk cache when there."""
+    path = cache_dir() / f"{_key(n, D, T, options)}.json"
+    if path.is_file():
+        try:
+            design = _from_json(json.loads(path.read_text()))
+            verify(design)
+            return design
+        except (ValueError, KeyError, TypeError, LMIInfeasibleError):
+            pass  # corrupt, stale or wrong: solve again and overwrite it
+    design = design_gain(n, D, T, options)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(json.dumps(asdict(design)))
+        tmp.replace(path)  # atomic: concurrent runs never read a half-written entry
+    except OSError:
+        pass  # a read-only home still gets the design, just not cached
+    return design
