@@ -199,7 +199,7 @@ def chassis_axes(quat: Sequence[float]) -> tuple[tuple[float, float, float], ...
     """The chassis axle axis a (local +x) and forward axis f (local +y) in the world frame,
     and the world-z row r of its rotation matrix, from the free joint's unit quaternion
     (w, x, y, z) in qpos (current right after ``mj_step``, unlike xmat)."""
-    w, x, y, z = (float(c) for c in quat)
+    w, x, y, z = quat
     axle = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
     forward = (2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x))
     z_row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
@@ -216,7 +216,7 @@ def planar_velocity(quat: Sequence[float], qvel: Sequence[float]) -> tuple[float
     """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s) from the free joint's
     quaternion and its 6 velocities (world-frame linear, local-frame angular)."""
     _, f, r = chassis_axes(quat)
-    vx, vy, vz, wx, wy, wz = (float(c) for c in qvel)
+    vx, vy, vz, wx, wy, wz = qvel
     return vx * f[0] + vy * f[1] + vz * f[2], r[0] * wx + r[1] * wy + r[2] * wz
 
 
