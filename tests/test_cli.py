@@ -65,6 +65,14 @@ BAD = {
     "disturbance on the ideal plant": (
         _paper(plant="ideal", disturbances=[{"kind": "push", "t": 1.0, "force": [1, 0]}]),
         "disturbances: not part of plant 'ideal'"),
+    "tabulated lengths differ": (
+        _paper(reference={"kind": "tabulated", "pose0": [2.0, 0.0, 0.0], "t": [0, 1, 2, 3],
+                          "u1d": [1, 1, 1], "u2d": [0, 0, 0, 0]}),
+        "reference: t, u1d and u2d must have the same length"),
+    "run longer than the table": (
+        _paper(reference={"kind": "tabulated", "pose0": [2.0, 0.0, 0.0], "t": [0, 1, 2, 3],
+                          "u1d": [1, 1, 1, 1], "u2d": [0, 0, 0, 0]}),
+        "duration: 20 s is longer than the reference table (reference.t ends at 3 s)"),
     "timestep too large": (_paper(physics={"timestep": 1.0}, controller={"rate": 1.0}),
                            "physics.timestep: must be <= 0.01, got 1.0"),
     "not a mapping": ("- 1\n- 2\n", "must be a YAML mapping"),

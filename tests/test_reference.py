@@ -12,6 +12,7 @@ from nh_mj.core.reference import (
     Ellipse,
     FigureEight,
     Line,
+    Tabulated,
     make_reference,
 )
 
@@ -85,3 +86,55 @@ def test_references_that_break_assumption_1_are_refused(curve, why):
 def test_explicit_band_that_does_not_cover_d_is_refused():
     with pytest.raises(AssumptionError, match=r"do not satisfy"):
         make_reference(CURVES["ellipse"], D=1.0, T=0.1)
+
+
+def _table(u1, u2, span: float = 12.0, dt: float = 0.25):
+    t = np.arange(0.0, span + dt / 2, dt)
+    return tuple(t.tolist()), tuple(u1(t).tolist()), tuple(u2(t).tolist())
+
+
+def test_tabulated_constant_ud_reproduces_the_papers_circle():
+    t, u1, u2 = _table(np.ones_like, np.zeros_like)
+    tab = make_reference(Tabulated(t=t, u1d=u1, u2d=u2, qd0=(2.0, 0.0, 0.0)))
+    circle = make_reference(CURVES["paper circle"])
+    for ti in np.linspace(0.0, 12.0, 25):
+        a, b = tab.sample(ti), circle.sample(ti)
+        np.testing.assert_allclose(a.qd, b.qd, atol=1e-9)
+        np.testing.assert_allclose(a.xd, b.xd, atol=1e-9)
+        np.testing.assert_allclose(a.ud + a.ud_dot + a.ud_ddot, b.ud + b.ud_dot + b.ud_ddot,
+                                   atol=1e-12)
+    assert (tab.band.D, tab.band.T) == (1.0, 0.5)
+
+
+def test_tabulated_reference_is_consistent_and_close_to_its_function():
+    """ud sampled every 0.25 s from smooth functions: the spline's ud, u̇d, üd are close to
+    the functions' (interpolation error), and qd moves as R(qd) vd (chained system)."""
+    def f1(t):
+        return 1.0 + 0.3 * np.sin(0.4 * t)
+
+    def f2(t):
+        return 0.2 * np.cos(0.5 * t)
+
+    t, u1, u2 = _table(f1, f2)
+    ref = make_reference(Tabulated(t=t, u1d=u1, u2d=u2, qd0=(2.0, 0.0, 0.0)))
+    h = 1e-4
+    for ti in np.linspace(1.0, 11.0, 11):
+        s = ref.sample(ti)
+        np.testing.assert_allclose(s.ud, (f1(ti), f2(ti)), atol=1e-5)
+        np.testing.assert_allclose(s.ud_dot, (0.12 * np.cos(0.4 * ti), -0.1 * np.sin(0.5 * ti)),
+                                   atol=1e-4)
+        np.testing.assert_allclose(s.ud_ddot,
+                                   (-0.048 * np.sin(0.4 * ti), -0.05 * np.cos(0.5 * ti)),
+                                   atol=5e-3)
+        qdot = (np.subtract(ref.sample(ti + h).qd, ref.sample(ti - h).qd)) / (2 * h)
+        np.testing.assert_allclose(R(s.qd) @ s.vd, qdot, rtol=1e-6, atol=1e-8)
+
+
+def test_tabulated_reference_that_turns_back_is_refused_and_bad_tables_too():
+    t, u1, u2 = _table(lambda t: np.cos(0.5 * t), np.zeros_like)
+    with pytest.raises(AssumptionError, match="changes sign"):
+        make_reference(Tabulated(t=t, u1d=u1, u2d=u2, qd0=(0.0, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="same length"):
+        Tabulated(t=t, u1d=u1[:-1], u2d=u2, qd0=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="start at 0 and increase"):
+        Tabulated(t=(0.0, 2.0, 1.0, 3.0), u1d=(1.0,) * 4, u2d=(0.0,) * 4, qd0=(0.0, 0.0, 0.0))

@@ -17,7 +17,15 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from nh_mj.core.reference import AssumptionError, Ellipse, FigureEight, Line, make_reference
+from nh_mj.core.reference import (
+    AssumptionError,
+    Curve,
+    Ellipse,
+    FigureEight,
+    Line,
+    Tabulated,
+    make_reference,
+)
 
 
 class ScenarioError(ValueError):
@@ -125,6 +133,16 @@ class EllipseRef(_Model):
     phase: float = 0.0
 
 
+class TabulatedRef(_Model):
+    """ud(t) at sample times, driving the chained system from the reference's pose0."""
+
+    kind: Literal["tabulated"]
+    t: list[float] = Field(description="sample times (s), from 0, increasing, >= 4 samples")
+    u1d: list[float] = Field(description="heading rate u1d at t (rad/s)")
+    u2d: list[float] = Field(description="chained input u2d at t (m/s)")
+    pose0: Vec3 = Field(description="(x, y, θ) of the reference at t = 0 (m, m, rad)")
+
+
 class LineRef(_Model):
     kind: Literal["line"]
     speed: Pos = Field(description="m/s")
@@ -137,7 +155,7 @@ class FigureEightRef(_Model):
     rate: Pos = Field(description="rad/s")
 
 
-ReferenceSpec = Annotated[Circle | EllipseRef | LineRef | FigureEightRef,
+ReferenceSpec = Annotated[Circle | EllipseRef | TabulatedRef | LineRef | FigureEightRef,
                           Field(discriminator="kind")]
 
 
@@ -270,8 +288,11 @@ class Scenario(_Model):
         return round(1.0 / (self.controller.rate * self.physics.timestep))
 
 
-def curve_of(ref: ReferenceSpec) -> Ellipse | Line | FigureEight:
-    """The core curve of a reference spec."""
+def curve_of(ref: ReferenceSpec) -> Curve:
+    """The core curve of a reference spec (ValueError for a malformed table)."""
+    if isinstance(ref, TabulatedRef):
+        return Tabulated(t=tuple(ref.t), u1d=tuple(ref.u1d), u2d=tuple(ref.u2d),
+                         qd0=ref.pose0)
     if isinstance(ref, Circle | EllipseRef):
         a, b = (ref.radius, ref.radius) if isinstance(ref, Circle) else (ref.a, ref.b)
         sign = 1.0 if ref.direction == "ccw" else -1.0
@@ -286,8 +307,8 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
     """(key path, problem) of one pydantic error, in the user's terms."""
     loc = [str(p) for p in err["loc"]]
     # Tagged unions put the tag in the path ("reference.circle.radius"): drop it.
-    loc = [p for p in loc if p not in {"circle", "ellipse", "line", "figure8", "payload_step",
-                                       "friction_change", "push"}]
+    loc = [p for p in loc if p not in {"circle", "ellipse", "tabulated", "line", "figure8",
+                                       "payload_step", "friction_change", "push"}]
     path = ".".join(f"[{p}]" if p.isdigit() else p for p in loc).replace(".[", "[")
     kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
     if kind == "missing":
@@ -334,8 +355,15 @@ def parse_scenario(data: Any, file: str) -> Scenario:
         path, problem = _describe(exc.errors()[0])
         raise ScenarioError(file, path, problem) from None
     try:
-        make_reference(curve_of(scenario.reference), D=scenario.controller.lmi.D,
-                       T=scenario.controller.lmi.T, what="reference")
+        curve = curve_of(scenario.reference)
+    except ValueError as exc:
+        raise ScenarioError(file, "reference", str(exc)) from None
+    if scenario.duration > curve.period and isinstance(curve, Tabulated):
+        raise ScenarioError(file, "duration", f"{scenario.duration:g} s is longer than the "
+                            f"reference table (reference.t ends at {curve.period:g} s)")
+    try:
+        make_reference(curve, D=scenario.controller.lmi.D, T=scenario.controller.lmi.T,
+                       what="reference")
     except AssumptionError as exc:
         path, _, problem = str(exc).partition(": ")
         raise ScenarioError(file, path, problem) from None
