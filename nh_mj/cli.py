@@ -26,19 +26,8 @@ def _scenario_files(directory: Path) -> list[Path]:
     return sorted(directory.glob("*.yaml"))
 
 
-def _resolve_scenario_arg(arg: str) -> Path:
-    """A scenario path, or the name of a shipped scenario (``fu2018_circle``)."""
-    from nh_mj.runner import SCENARIO_DIR
-
-    path = Path(arg)
-    if not path.exists() and not path.suffix and (SCENARIO_DIR / f"{arg}.yaml").is_file():
-        return SCENARIO_DIR / f"{arg}.yaml"
-    return path
-
-
 def cmd_list(_args: argparse.Namespace) -> int:
-    from nh_mj.io.scenario import ScenarioError, load_scenario
-    from nh_mj.runner import SCENARIO_DIR
+    from nh_mj.io.scenario import SCENARIO_DIR, ScenarioError, load_scenario
 
     for path in _scenario_files(SCENARIO_DIR):
         try:
@@ -50,12 +39,12 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from nh_mj.io.scenario import ScenarioError, load_scenario
+    from nh_mj.io.scenario import ScenarioError, load_scenario, scenario_path
     from nh_mj.runner import resolve
 
     status = EXIT_OK
     for arg in args.scenario:
-        path = _resolve_scenario_arg(arg)
+        path = scenario_path(arg)
         try:  # the same checks as run: the file, then the model, the gains and the LMI
             resolve(load_scenario(path)[0], str(path))
         except ScenarioError as exc:
@@ -110,9 +99,9 @@ def _warn(message: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from nh_mj.io.scenario import ScenarioError, load_scenario
+    from nh_mj.io.scenario import ScenarioError, load_scenario, scenario_path
 
-    path = _resolve_scenario_arg(args.scenario)
+    path = scenario_path(args.scenario)
     try:
         scenario, source = load_scenario(path)
     except ScenarioError as exc:
@@ -187,7 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    try:
+        return int(args.func(args))
+    except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
+        sys.stderr.close()
+        return EXIT_OK
 
 
 if __name__ == "__main__":

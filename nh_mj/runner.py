@@ -28,7 +28,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from nh_mj.core.controller import ControllerGains, ControlStep, FuController
+from nh_mj.core.controller import ControllerGains, ControlStep, FuController, signal_array
 from nh_mj.core.lmi import LMIInfeasibleError, LMIOptions, LMISolverError
 from nh_mj.core.metrics import TrackingMetrics, tracking_metrics
 from nh_mj.core.params import PlantParams
@@ -37,7 +37,14 @@ from nh_mj.core.reference import Reference, make_reference
 from nh_mj.io.lmi_cache import cached_design
 from nh_mj.io.mcap_log import RunLog, run_metadata
 from nh_mj.io.plots import write_plots
-from nh_mj.io.scenario import Render, Scenario, ScenarioError, curve_of, load_scenario
+from nh_mj.io.scenario import (
+    Render,
+    Scenario,
+    ScenarioError,
+    curve_of,
+    load_scenario,
+    scenario_path,
+)
 from nh_mj.io.video import VideoWriter, encode_jpeg
 from nh_mj.sim import robot_model
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
@@ -62,9 +69,6 @@ from nh_mj.sim.task import (
 )
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-# scenarios/ of the checkout, or the copy a regular (non-editable) install ships in nh_mj/
-SCENARIO_DIR = next((d for d in (REPO_ROOT / "scenarios", REPO_ROOT / "nh_mj" / "scenarios")
-                     if d.is_dir()), REPO_ROOT / "scenarios")
 MODELS_DIR = robot_model.MODEL_DIR.parent  # models/ of the checkout, or of the installed package
 
 
@@ -108,7 +112,6 @@ class Setup:
     """Everything a run is made of, resolved from a Scenario."""
 
     scenario: Scenario
-    model_path: Path
     model: mujoco.MjModel
     mjcf: str
     true_params: PlantParams
@@ -196,7 +199,7 @@ def resolve(scenario: Scenario, file: str = "scenario") -> Setup:
         except RenderSetupError as exc:
             key, _, problem = str(exc).partition(": ")
             raise ScenarioError(file, f"render.{key}", problem) from None
-    return Setup(scenario=scenario, model_path=path, model=model, mjcf=mjcf,
+    return Setup(scenario=scenario, model=model, mjcf=mjcf,
                  true_params=true_params, controller_params=controller_params,
                  reference=reference, controller=controller, supply=supply)
 
@@ -238,9 +241,7 @@ def make_environment_and_policy(setup: Setup,
 def load(scenario: str | Path) -> tuple[Environment, ControllerPolicy]:
     """dm_control-style entry point: a shipped scenario's name or a YAML path →
     (Environment, policy). ScenarioError for a bad file."""
-    path = Path(scenario)
-    if not path.exists() and (SCENARIO_DIR / f"{scenario}.yaml").is_file():
-        path = SCENARIO_DIR / f"{scenario}.yaml"
+    path = scenario_path(scenario)
     return make_environment_and_policy(resolve(load_scenario(path)[0], str(path)))
 
 
@@ -374,9 +375,7 @@ def electrical_energy(steps: list[ControlStep]) -> float:
     (zero-order hold), the current by the trapezoidal rule over that interval."""
     if len(steps) < 2:
         return 0.0
-    t = np.array([s.t for s in steps])
-    V = np.array([s.V_applied for s in steps])
-    current = np.array([s.I for s in steps])
+    t, V, current = (signal_array(steps, n) for n in ("t", "V_applied", "I"))
     held = np.sum(V[:-1] * 0.5 * (current[:-1] + current[1:]), axis=1)
     return float(np.sum(held * np.diff(t)))
 
@@ -385,8 +384,7 @@ def checks_of(scenario: Scenario, steps: list[ControlStep],
               metrics: TrackingMetrics | None) -> list[Check]:
     """Evaluate the scenario's ``expect:`` bounds on a run's record."""
     checks: list[Check] = []
-    t = np.array([s.t for s in steps])
-    e = np.abs(np.array([s.e for s in steps]))
+    t, e = signal_array(steps, "t"), np.abs(signal_array(steps, "e"))
     for b in scenario.expect.max_error:
         sel = t >= b.after
         value = float(np.max(e[sel])) if sel.any() else math.inf
@@ -608,9 +606,7 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
             run_log.close(status=status)
     metrics = None
     if len(steps) >= 2:
-        arr = {name: np.array([getattr(s, name) for s in steps])
-               for name in ("t", "e", "V_applied", "I")}
-        metrics = tracking_metrics(arr["t"], arr["e"], arr["V_applied"], arr["I"])
+        metrics = tracking_metrics(*(signal_array(steps, n) for n in ("t", "e", "V_applied", "I")))
     result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
                        metrics=metrics, energy=electrical_energy(steps), wall_time=wall,
                        checks=checks_of(scenario, steps, metrics), video=video,

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from nh_mj.io.mcap_log import read_steps
-from nh_mj.runner import SCENARIO_DIR
+from nh_mj.io.scenario import SCENARIO_DIR
 
 PAPER = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
 

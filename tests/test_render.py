@@ -21,9 +21,9 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 from mcap.reader import make_reader
 
 from nh_mj.io.mcap_log import CAMERA_TOPIC, EVENTS_TOPIC, encode_step
-from nh_mj.io.scenario import parse_scenario
+from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
 from nh_mj.io.video import read_video
-from nh_mj.runner import SCENARIO_DIR, make_environment_and_policy, resolve, run_scenario
+from nh_mj.runner import make_environment_and_policy, resolve, run_scenario
 from nh_mj.sim import robot_model
 from nh_mj.sim.render import Renderer, RenderSettings, gl_problem
 

@@ -15,8 +15,8 @@ import yaml
 from mcap.reader import make_reader
 
 from nh_mj.io.mcap_log import EVENTS_TOPIC, read_steps
-from nh_mj.io.scenario import parse_scenario
-from nh_mj.runner import SCENARIO_DIR, run_scenario
+from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
+from nh_mj.runner import run_scenario
 
 PAPER_PATH = SCENARIO_DIR / "fu2018_circle.yaml"
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import yaml
 
-from nh_mj.io.scenario import load_scenario, parse_scenario
-from nh_mj.runner import SCENARIO_DIR, checks_of, resolve, run_closed_loop
+from nh_mj.io.scenario import SCENARIO_DIR, load_scenario, parse_scenario
+from nh_mj.runner import checks_of, resolve, run_closed_loop
 
 SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 

@@ -17,8 +17,8 @@ import time
 
 import mujoco
 
-from nh_mj.io.scenario import load_scenario
-from nh_mj.runner import SCENARIO_DIR, resolve, run_closed_loop
+from nh_mj.io.scenario import SCENARIO_DIR, load_scenario
+from nh_mj.runner import resolve, run_closed_loop
 
 
 def closed_loop(setup) -> float:

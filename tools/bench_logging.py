@@ -20,8 +20,8 @@ import yaml
 
 from nh_mj.core.controller import ControlStep
 from nh_mj.io.mcap_log import RunLog
-from nh_mj.io.scenario import parse_scenario
-from nh_mj.runner import SCENARIO_DIR, run_scenario
+from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
+from nh_mj.runner import run_scenario
 
 
 def _scenario(duration: float):

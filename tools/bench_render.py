@@ -23,9 +23,9 @@ from pathlib import Path
 
 import yaml
 
-from nh_mj.io.scenario import parse_scenario
+from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
 from nh_mj.io.video import encode_jpeg
-from nh_mj.runner import SCENARIO_DIR, make_environment_and_policy, resolve, run_scenario
+from nh_mj.runner import make_environment_and_policy, resolve, run_scenario
 from nh_mj.sim.render import Renderer, RenderSettings
 
 PAPER = SCENARIO_DIR / "fu2018_circle.yaml"

@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import cmath
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from nh_mj.core.lmi import LMIDesign, LMIOptions, design_gain
 from nh_mj.core.params import PlantParams
@@ -95,6 +98,12 @@ class ControlStep:
     V_applied: Vec2
     omega: Vec2
     lyapunov: tuple[float, float, float, float, float]
+
+
+def signal_array(steps: Sequence[ControlStep], name: str) -> np.ndarray:
+    """One ControlStep field over a run as an array: shape (N,) for t, (N, k) for a
+    k-tuple, e.g. ``signal_array(steps, "e")``."""
+    return np.array([getattr(step, name) for step in steps])
 
 
 class FuController:

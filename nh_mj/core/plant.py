@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from nh_mj.core.controller import ControlStep, FuController
+from nh_mj.core.controller import ControlStep, FuController, signal_array
 from nh_mj.core.params import PlantParams
 
 
@@ -73,7 +73,7 @@ class ClosedLoopRun:
 
     def signal(self, name: str) -> np.ndarray:
         """A ControlStep field over the run as an array, e.g. ``signal("e")``."""
-        return np.array([getattr(st, name) for st in self.steps])
+        return signal_array(self.steps, name)
 
 
 def initial_state(q0: tuple[float, float, float],

@@ -10,13 +10,9 @@ matplotlib.use("Agg")  # headless: plots are files, never windows
 import matplotlib.pyplot as plt
 import numpy as np
 
-from nh_mj.core.controller import ControlStep
+from nh_mj.core.controller import ControlStep, signal_array
 
 PLOT_FILES = ("errors.png", "path.png", "voltages.png", "currents.png")
-
-
-def _signal(steps: list[ControlStep], name: str) -> np.ndarray:
-    return np.array([getattr(st, name) for st in steps])
 
 
 def _save(fig: plt.Figure, axes: list[plt.Axes], path: Path, ncol: int = 1) -> None:
@@ -30,10 +26,10 @@ def _save(fig: plt.Figure, axes: list[plt.Axes], path: Path, ncol: int = 1) -> N
 
 def write_plots(steps: list[ControlStep], out_dir: Path, title: str) -> list[Path]:
     """Write the four PNG plots of a run into ``out_dir``; returns their paths."""
-    t = _signal(steps, "t")
-    e, q, qd = _signal(steps, "e"), _signal(steps, "q"), _signal(steps, "qd")
-    V, V_law = _signal(steps, "V_applied"), _signal(steps, "V")
-    current, i_star = _signal(steps, "I"), _signal(steps, "I_star")
+    t = signal_array(steps, "t")
+    e, q, qd = signal_array(steps, "e"), signal_array(steps, "q"), signal_array(steps, "qd")
+    V, V_law = signal_array(steps, "V_applied"), signal_array(steps, "V")
+    current, i_star = signal_array(steps, "I"), signal_array(steps, "I_star")
     paths = [out_dir / name for name in PLOT_FILES]
 
     fig, (ax, axl) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)

@@ -27,6 +27,20 @@ from nh_mj.core.reference import (
     make_reference,
 )
 
+_PACKAGE = Path(__file__).resolve().parents[1]
+# scenarios/ of the checkout, or the copy a regular (non-editable) install ships in nh_mj/
+SCENARIO_DIR = next((d for d in (_PACKAGE.parent / "scenarios", _PACKAGE / "scenarios")
+                     if d.is_dir()), _PACKAGE.parent / "scenarios")
+
+
+def scenario_path(scenario: str | Path) -> Path:
+    """A scenario file: the path itself, or the shipped scenario of that name."""
+    path = Path(scenario)
+    shipped = SCENARIO_DIR / f"{scenario}.yaml"
+    if not path.exists() and not path.suffix and shipped.is_file():
+        return shipped
+    return path
+
 
 class ScenarioError(ValueError):
     """A scenario file is malformed; ``str()`` is the one-line message for the user."""
