@@ -394,13 +394,15 @@ class RunLog:
         """Log one control step: its signals, and the poses and paths when they are due."""
         t_ns = self._time(step.t)
         self._add(SIGNALS_TOPIC, t_ns, encode_step(step))
+        # Counted at once: a Ctrl-C landing in the pose/path writes below must not leave a
+        # logged step out of run_end's count (the runner also defers Ctrl-C to step ends).
+        self._steps += 1
         if self._pose_due.due(t_ns):
             self._add(ROBOT_POSE_TOPIC, t_ns, _pose_in_frame(t_ns, step.q).SerializeToString())
             self._add(REFERENCE_POSE_TOPIC, t_ns,
                       _pose_in_frame(t_ns, step.qd).SerializeToString())
         if self._path_due.due(t_ns):
             self._write_paths(t_ns, step)
-        self._steps += 1
         self._flush()
 
     def _write_paths(self, t_ns: int, step: ControlStep) -> None:
