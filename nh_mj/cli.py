@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import sys
 from pathlib import Path
@@ -41,18 +42,33 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from nh_mj.io.scenario import ScenarioError, load_scenario, scenario_path
-    from nh_mj.run.resolve import resolve
 
     status = EXIT_OK
     for arg in args.scenario:
         path = scenario_path(arg)
         try:  # the same checks as run: the file, then the model, the gains and the LMI
-            resolve(load_scenario(path)[0], str(path))
+            scenario = load_scenario(path)[0]
+            from nh_mj.run.resolve import resolve  # after the file: bad input answers fast
+
+            setup = resolve(scenario, str(path))
+            # and what the reference asks of the motors: a warning, an error with --check
+            from nh_mj.run.resolve import reference_warning
+
+            warning = reference_warning(scenario, str(path), setup)
         except ScenarioError as exc:
             print(f"nh-mj: error: {exc}", file=sys.stderr)
             status = EXIT_USAGE
-        else:
-            print(f"{path}: ok")
+            continue
+        if warning is not None and args.check:
+            print(f"nh-mj: error: {warning}", file=sys.stderr)
+            status = EXIT_USAGE
+            continue
+        if warning is not None:
+            _warn(warning)
+        if scenario.plugins:
+            _warn(f"{path}: plugins: imported {', '.join(scenario.plugins)}, which ran as "
+                  "Python code (as any run of this file does; --no-plugins refuses such files)")
+        print(f"{path}: ok")
     return status
 
 
@@ -68,6 +84,8 @@ def _value(value: float | None) -> str:
 
 
 def _print_summary(result) -> None:
+    if result.lmi is not None:
+        print(f"  LMI design: {result.lmi}")
     if result.metrics is not None:
         rows = [*result.metrics.rows(),
                 ("electrical energy", f"{result.energy:.3f} J"),
@@ -123,10 +141,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _fail(f"--viewer: {problem}", EXIT_USAGE)
     out_dir = args.out if args.out is not None else Path("runs") / path.stem
     print(f"nh-mj: {path}: {scenario.description}")
+    from nh_mj.run.resolve import reference_warning, resolve
+
+    try:
+        setup = resolve(scenario, str(path))
+        warning = reference_warning(scenario, str(path), setup)
+    except ScenarioError as exc:
+        return _fail(str(exc), EXIT_USAGE)
+    if warning is not None and args.check:  # no run: its bounds could not be met
+        return _fail(warning, EXIT_USAGE)
+    if warning is not None:
+        _warn(warning)
     try:
         result = run_scenario(scenario, source, out_dir, progress=not args.quiet,
                               log=not args.no_log, viewer=args.viewer, warn=_warn,
-                              file=str(path))
+                              file=str(path), setup=setup)
     except ScenarioError as exc:
         return _fail(str(exc), EXIT_USAGE)
     except RenderUnavailable as exc:
@@ -165,8 +194,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from nh_mj.io.scenario import ScenarioError, load_scenario, scenario_path
 
     path = scenario_path(args.scenario)
-    try:
-        scenario, source = load_scenario(path)
+    try:  # Assumption 1 and the LMI are checked per law, as each is built (its row)
+        scenario, source = load_scenario(path, kinds=())
     except ScenarioError as exc:
         return _fail(str(exc), EXIT_USAGE)
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
@@ -177,9 +206,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if len(set(kinds)) != len(kinds):
         return _fail("--controllers: a law is named twice", EXIT_USAGE)
     from nh_mj.run.compare import compare, table_rows
+    from nh_mj.run.resolve import reference_warning
 
     out_dir = args.out if args.out is not None else Path("runs") / f"{path.stem}_compare"
     print(f"nh-mj: {path}: {scenario.description}; laws: {', '.join(kinds)}")
+    try:
+        warning = reference_warning(scenario, str(path))
+    except ScenarioError:  # the model does not compile: each law's row says so
+        warning = None
+    if warning is not None:
+        _warn(warning)
     try:
         rows = compare(scenario, source, kinds, out_dir, file=str(path),
                        log=not args.no_log)
@@ -240,6 +276,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     bad = [i for i in args.log_runs if i >= sweep.count]
     if bad:
         return _fail(f"--log-runs: run {bad[0]} is not in 0..{sweep.count - 1}", EXIT_USAGE)
+    from nh_mj.io.scenario import ScenarioError
     from nh_mj.sweeps.cluster import SweepResumeError
     from nh_mj.sweeps.run import run_sweep
 
@@ -248,7 +285,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         table = run_sweep(sweep, out_dir, workers=args.workers, scheduler=args.scheduler,
                           resume=args.resume, progress=not args.quiet, log_runs=args.log_runs)
-    except (SweepError, SweepResumeError) as exc:
+    # a SweepError, or a run whose law cannot be built (an infeasible LMI): one line
+    except (ScenarioError, SweepResumeError) as exc:
         return _fail(str(exc), EXIT_USAGE)
     except KeyboardInterrupt:
         return _fail(f"interrupted; the chunks done are in {out_dir} (--resume goes on)",
@@ -256,10 +294,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except OSError as exc:  # e.g. no scheduler at --scheduler
         return _fail(f"--scheduler {args.scheduler}: {exc}", EXIT_USAGE)
     for kind, g in table.groupby("controller", sort=True):
-        print(f"  {kind}: {int(g['converged'].sum())} / {len(g)} converged, "
-              f"{int((g['status'] == 'diverged').sum())} diverged")
+        judged = int(g["converged"].notna().sum())  # NA: no expect.max_error bound
+        print(f"  {kind}: " + (f"{int(g['converged'].sum())} / {judged} converged"
+                               if judged else "convergence not judged (no expect.max_error "
+                               "bound)")
+              + (f" ({len(g) - judged} runs without a bound not judged)"
+                 if 0 < judged < len(g) else "")
+              + f", {int((g['status'] == 'diverged').sum())} diverged")
     print(f"  results: {out_dir / 'results.parquet'}")
     return EXIT_OK
+
+
+def _no_plugins_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-plugins", action="store_true",
+                   help="refuse a scenario or sweep whose plugins: would import Python files "
+                        "(a file from someone else runs its code otherwise)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -271,7 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="a scenario YAML file, or the name of a shipped one")
     p.add_argument("--out", type=Path, help="run folder (default: runs/<scenario name>)")
     p.add_argument("--check", action="store_true",
-                   help="exit 1 unless the scenario's expect: bounds hold")
+                   help="exit 1 unless the scenario's expect: bounds hold; exit 2, without "
+                        "running, if the reference asks more of the motors than the supply "
+                        "or the current limit gives")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
     p.add_argument("--no-render", action="store_true",
@@ -279,6 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--viewer", action="store_true",
                    help="also show the run in MuJoCo's interactive viewer, at real time "
                         "(needs a display; exit 2 without one)")
+    _no_plugins_flag(p)
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("compare", help="run one scenario with several laws, one table")
     p.add_argument("scenario", help="a scenario YAML file, or the name of a shipped one")
@@ -287,6 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path,
                    help="folder (default: runs/<scenario name>_compare)")
     p.add_argument("--no-log", action="store_true", help="do not write the runs' run.mcap")
+    _no_plugins_flag(p)
     p.set_defaults(func=cmd_compare)
     p = sub.add_parser("sweep", help="many runs of one scenario, batched, on a Dask cluster")
     p.add_argument("sweep", help="a sweep YAML file (sweeps/*.yaml)")
@@ -303,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write these runs' full run folders (MCAP log, plots)")
     p.add_argument("--yes", action="store_true", help="allow more than 100,000 runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _no_plugins_flag(p)
     p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("controllers", help="list the registered tracking laws")
     p.add_argument("--plugin", action="append", default=[], metavar="FILE.py",
@@ -317,6 +371,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_list)
     p = sub.add_parser("validate", help="check scenario files without running them")
     p.add_argument("scenario", nargs="+")
+    p.add_argument("--check", action="store_true",
+                   help="a reference that asks more of the motors than the supply or the "
+                        "current limit gives is an error (exit 2), not a warning")
+    _no_plugins_flag(p)
     p.set_defaults(func=cmd_validate)
     p = sub.add_parser("schema", help="print the scenario schema (JSON Schema)")
     p.set_defaults(func=cmd_schema)
@@ -325,6 +383,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # dm_control logs MuJoCo's warnings through absl; the run's own one-line message names
+    # them, so the log line would only repeat it
+    logging.getLogger("absl").setLevel(logging.ERROR)
+    if getattr(args, "no_plugins", False):
+        from nh_mj.io.scenario import NO_PLUGINS_ENV
+
+        os.environ[NO_PLUGINS_ENV] = "1"  # inherited by a sweep's local workers too
     try:
         return int(args.func(args))
     except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading

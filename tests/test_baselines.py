@@ -400,22 +400,96 @@ def test_cascade_tracks_the_papers_circle_on_the_ideal_plant(kind):
     assert held[:5].all() and not held[t > 1.0].any()  # saturated only at the start
 
 
+def _l1_gains(A: np.ndarray, settle: float, T: float = 25.0, dt: float = 2e-3):
+    """Gains of the linearised error dynamics ė = A e + d (d a velocity disturbance on
+    ė_j): G[i, j] = ∫₀^T |e^(Aτ)|ᵢⱼ dτ, the L1 norm of e_i's response to d_j, so that
+    |e_i| ≤ Σ_j G[i, j] sup|d_j|; and G2, the same for the disturbance's integral D_j
+    (integrating by parts: ∫e^(A(t−s)) d ds = D(t) − e^(A(t−t0)) D(t0) + ∫A e^(A(t−s)) D ds
+    for D offset by any constant), G2 = 1 + sup_{τ ≥ settle}|e^(Aτ)| + ∫|A e^(Aτ)| dτ, so
+    that a fluctuating d whose integral stays within ±H_j gives |e_i| ≤ Σ_j G2[i, j] H_j.
+    Trapezoidal sums; T = 25 s is 25 decay times of the slowest mode used here (1 1/s)."""
+    step = expm(A * dt)
+    X = np.eye(3)
+    G, G2, tail = np.zeros((3, 3)), np.eye(3), np.zeros((3, 3))
+    prev, prev2 = np.abs(X), np.abs(A)
+    for k in range(1, round(T / dt) + 1):
+        X = step @ X
+        cur, cur2 = np.abs(X), np.abs(A @ X)
+        G += (prev + cur) * dt / 2
+        G2 += (prev2 + cur2) * dt / 2
+        if k * dt >= settle:
+            tail = np.maximum(tail, cur)
+        prev, prev2 = cur, cur2
+    return G, G2 + tail
+
+
+def _robot_errors(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """Kanayama's error posture of every sample, vectorised (as _error_by_rotation), e_θ
+    wrapped to (−π, π]."""
+    th = q[:, 2]
+    dx, dy = qd[:, 0] - q[:, 0], qd[:, 1] - q[:, 1]
+    eth = np.remainder(qd[:, 2] - q[:, 2] + math.pi, 2 * math.pi) - math.pi
+    return np.stack([-np.sin(th) * dx + np.cos(th) * dy, -np.cos(th) * dx - np.sin(th) * dy,
+                     eth], axis=1)
+
+
+def _disturbance_bound(kind: str, curve, t, q, qd, velocity, lateral, v_cmd, after: float,
+                       lead: float = 3.0) -> np.ndarray:
+    """A bound on |e_x|, |e_y|, |e_θ| over t ≥ after from what the robot did instead of
+    the commanded velocity. Along the unicycle the error posture obeys ė = A e + d with
+    A the law's linearisation (_linearisation) and d = (−δv, −lateral, −δω), δ the true
+    velocity less the kinematic law's command (the speed loops' lag, the wheels' slip,
+    anything else between command and motion). Over [after − lead, end] d is split into
+    its mean (bounded through G) and a fluctuation whose integral stays within ±H (through
+    G2); the initial error at after − lead decays as e^(A τ) e(t0), its largest component
+    over t ≥ after taken exactly. (v1, v2) = ``velocity``. The gains are the largest of the
+    frozen linearisations at 9 instants of the window (exact for constant (vr, ωr); on the
+    figure eight (vr, ωr) change by ≤ 0.5 1/s against decay rates ≥ 1 1/s)."""
+    t0 = after - lead
+    win = t >= t0 - 1e-9
+    d = np.stack([velocity[:, 0] - v_cmd[:, 0], lateral, velocity[:, 1] - v_cmd[:, 1]],
+                 axis=1)[win]
+    mean = d.mean(axis=0)
+    D = np.concatenate([np.zeros((1, 3)), np.cumsum((d[1:] + d[:-1]) / 2 - mean, axis=0)
+                        * np.diff(t[win])[:, None]])
+    H = (D.max(axis=0) - D.min(axis=0)) / 2
+    tw = t[win]
+    gains = [_l1_gains(_linearisation(kind, *curve.sample(tk).vd), lead)
+             for tk in np.linspace(tw[0], tw[-1], 9)]
+    G = np.max([g[0] for g in gains], axis=0)
+    G2 = np.max([g[1] for g in gains], axis=0)
+    A0 = _linearisation(kind, *curve.sample(tw[0]).vd)
+    e0 = _robot_errors(q[win][:1], qd[win][:1])[0]
+    later = t[t >= after - 1e-9] - tw[0]
+    decay = np.max(np.abs([expm(A0 * s) @ e0 for s in later[::10]]), axis=0)
+    return G @ np.abs(mean) + G2 @ H + decay
+
+
 @pytest.mark.parametrize("name", ["line", "figure8"])
 def test_kanayama_tracks_a_line_and_a_figure_eight_on_the_ideal_plant(name):
-    """Line at 2 m/s (critically damped at 2 rad/s: eigenvalues −2, −2, −2): max |e| over
-    t ≥ 8 s below 1e-6 m (measured 7e-8, the decay). Figure eight (a = 2 m, 0.5 rad/s,
-    the heading rate changes sign): the error settles to a periodic residual; over the
-    second half of a lap (t ∈ [14, 20] s) max |e_x,y| < 1e-4 m and |e_θ| < 3e-4 rad
-    (measured 2.9e-5 m, 8.8e-5 rad): the speed loops' lag of the time-varying wheel
-    speeds (1 − s²/ωc²) and the L İ_ff the feed-forward leaves out (without the
-    acceleration feed-forward: 4.4e-3)."""
-    duration, after, bound = (10.0, 8.0, (1e-6, 1e-6)) if name == "line" else (
-        20.0, 14.0, (1e-4, 3e-4))
+    """Line at 2 m/s (critically damped at 2 rad/s: eigenvalues −2, −2, −2) and figure
+    eight (a = 2 m, 0.5 rad/s, the heading rate changes sign), max |e| over t ≥ 8 s (line)
+    and over the second half of the lap, t ∈ [14, 20] s (figure eight). The bound is what
+    the error dynamics make of the speed loops' lag, the only thing between the kinematic
+    law and the unicycle here: δ = the plant's true (v1, v2) − the law's command, through
+    the L1 gains of the law's linearisation, plus the decay of the error at t − 3 s
+    (_disturbance_bound). Line: the lag decays with the transient and the bound is
+    mostly that decay, 3.3e-7 m, 3.7e-7 rad (measured 7.2e-8 m, 7.7e-8 rad; the old bound
+    1e-6 was not derived);
+    figure eight: the lag of the time-varying wheel speeds (1 − s²/ωc² of the loop, the
+    L İ_ff the feed-forward leaves out), bounds 1.4e-4 m, 1.9e-4 rad (measured 2.9e-5 m,
+    8.8e-5 rad; the old 1e-4 m, 3e-4 rad were not derived; without the acceleration
+    feed-forward: 4.4e-3 m)."""
+    duration, after = (10.0, 8.0) if name == "line" else (20.0, 14.0)
     run = simulate(IdealPlant(PARAMS, supply=SUPPLY), _law("kanayama", CURVES[name]),
                    initial_state(START[name]), duration, control_rate=RATE)
-    e = run.signal("e")[run.t >= after]
-    assert np.max(np.abs(e[:, :2])) < bound[0]
-    assert np.max(np.abs(e[:, 2])) < bound[1]
+    t = run.t
+    bound = _disturbance_bound("kanayama", CURVES[name], t, run.signal("q"),
+                               run.signal("qd"), run.states[:, 3:5], np.zeros(len(t)),
+                               run.signal("v_cmd"), after)
+    e = run.signal("e")[t >= after]
+    assert np.max(np.abs(e[:, :2])) <= math.hypot(bound[0], bound[1])
+    assert np.max(np.abs(e[:, 2])) <= bound[2]
 
 
 # ---- the cascades on MuJoCo ----------------------------------------------------------------
@@ -434,25 +508,44 @@ def _mujoco(kind: str, name: str, duration: float = 10.0, **controller):
     return steps
 
 
-@pytest.mark.parametrize(("kind", "name", "bound"), [
-    ("kanayama", "circle", 1.0e-3), ("jiang_nijmeijer", "circle", 1.0e-3),
-    ("kanayama", "line", 3.0e-5), ("kanayama", "figure8", 1.5e-3)])
-def test_cascade_tracks_on_mujoco(kind, name, bound):
-    """The same starts on the MuJoCo robot, max |e_x,y| over t ≥ 8 s of 10 s (figure
-    eight: t ≥ 14 s of 20 s, past its transient) and |e_θ| < 2e-3 rad. Measured: circle
-    7.6e-4 m, 3.4e-4 rad (both laws): the sideways creep of the soft wheel contacts on a
-    turn (∝ timestep: 4.0e-4 m at 0.5 ms), as for fu2018. Line 1.07e-5 m: along-track,
-    the contact's rolling radius is short of P by δ = 1.06e-5 P and the law keeps
-    e_x = vr δ/Kx = δ m (halves with Kx = 4). Figure eight 7.2e-4 m, 5.6e-4 rad: its
-    lateral part is the creep (halves with the timestep), its along-track part (6e-4 m,
-    not ∝ timestep) the chassis rocking between its casters (pitch ±5.7 mrad, 1 mm of
-    caster clearance) whenever the wheel torque changes sign: the motor speeds are
-    measured against the chassis, so its pitch rate (≤ 0.1 rad/s) reads as wheel speed."""
+@pytest.mark.parametrize(("kind", "name"), [
+    ("kanayama", "circle"), ("jiang_nijmeijer", "circle"), ("kanayama", "line"),
+    ("kanayama", "figure8")])
+def test_cascade_tracks_on_mujoco(kind, name):
+    """The same starts on the MuJoCo robot, max |e| over t ≥ 8 s of 10 s (figure eight:
+    t ≥ 14 s of 20 s, past its transient). The bound is the one of the ideal-plant test,
+    what the law's error dynamics make of the difference between the commanded velocity
+    and the robot's motion (_disturbance_bound), here with the motion measured from
+    MuJoCo's poses (central differences at 1 kHz: forward speed, lateral drift, yaw rate).
+    That difference holds everything MuJoCo adds: on a turn the sideways creep of the soft
+    wheel contacts (v1 v2 (dmax/B − h/2) = 9.8e-4 m/s on the circle, ∝ timestep); along the
+    track the contact's rolling radius, short of P by 1.06e-5 P (the line's whole error,
+    e_x = vr δ/Kx = δ m); on the figure eight the chassis rocking between its casters
+    (pitch ±5.7 mrad, 1 mm of caster clearance) whenever the wheel torque changes sign,
+    since the motor speeds are measured against the chassis and its pitch rate reads as
+    wheel speed (an integrated disturbance of P·Δpitch = 5.7e-4 m). Measured against the
+    bounds: circle 7.6e-4 m of 9.8e-4, 3.4e-4 rad of 4.1e-4 (both laws); line 1.07e-5 m
+    of 1.12e-5 (e_x = δv/Kx exactly, the bound's first term); figure eight 7.2e-4 m of
+    3.9e-3, 5.6e-4 rad of 2.5e-3 (loose: the gains
+    are the worst of the frozen linearisations over the lap, summed over the channels).
+    The old bounds (1e-3, 3e-5, 1.5e-3 m; 2e-3 rad) were not derived."""
     duration, after = (20.0, 14.0) if name == "figure8" else (10.0, 8.0)
     steps = _mujoco(kind, name, duration)
-    e = np.array([s.e for s in steps if s.t >= after])
-    assert np.max(np.abs(e[:, :2])) < bound
-    assert np.max(np.abs(e[:, 2])) < 2e-3
+    t = np.array([s.t for s in steps])
+    q = np.array([s.q for s in steps])
+    th = np.unwrap(q[:, 2])
+    dxy = np.gradient(q[:, :2], t, axis=0)
+    forward = -np.sin(th) * dxy[:, 0] + np.cos(th) * dxy[:, 1]
+    lateral = np.cos(th) * dxy[:, 0] + np.sin(th) * dxy[:, 1]
+    velocity = np.stack([forward, np.gradient(th, t)], axis=1)
+    inner = slice(0, -1)  # the last sample's difference is one-sided
+    bound = _disturbance_bound(kind, CURVES[name], t[inner], q[inner],
+                               np.array([s.qd for s in steps])[inner], velocity[inner],
+                               lateral[inner], np.array([s.v_cmd for s in steps])[inner],
+                               after)
+    e = np.array([s.e for s in steps])[inner][t[inner] >= after]
+    assert np.max(np.abs(e[:, :2])) <= math.hypot(bound[0], bound[1])
+    assert np.max(np.abs(e[:, 2])) <= bound[2]
 
 
 def test_kinds_are_registered_and_need_no_heading_band():

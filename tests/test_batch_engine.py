@@ -262,7 +262,7 @@ def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on()
 
 
 def test_a_batch_refuses_what_one_model_cannot_hold():
-    with pytest.raises(ValueError, match="disturbances are not supported"):
+    with pytest.raises(ValueError, match="disturbances: not supported in a batch"):
         robots_from_scenarios([_scenario("paper_4s", disturbances=[
             {"kind": "payload_step", "t": 0.1, "mass": 1.0}])])
     with pytest.raises(ValueError, match="differ from"):

@@ -16,6 +16,9 @@ import math
 import numpy as np
 import pytest
 import yaml
+from creep_floor import creep_model_run, floor_gap
+from hypothesis import event, given, settings
+from hypothesis import strategies as hst
 from scipy.integrate import solve_ivp
 
 from nh_mj.core.chained import phi
@@ -271,6 +274,90 @@ def test_bounded_limits_hold_at_every_step_on_the_ideal_plant(bounded_12v):
     assert np.max(np.abs(v1) + r.half_axle * np.abs(v2)) <= w + 1e-12
 
 
+_RANDOM_CONFIGS = {  # (supply V, current limit A, reference)
+    "circle_12V_8A": (12.0, 8.0, CIRCLE),
+    "ellipse_24V_5A": (24.0, 5.0, Ellipse(a=2.5, b=2.0, rate=0.8, phase=0.4)),
+    "circle_24V_no_limit": (24.0, math.inf, CIRCLE),
+}
+_random_laws: dict = {}
+
+
+def _random_law(name: str) -> FuBoundedController:
+    if name not in _random_laws:
+        _random_laws[name] = _bounded(*_RANDOM_CONFIGS[name])
+    return _random_laws[name]
+
+
+@settings(derandomize=True, max_examples=300, deadline=None, database=None)
+@given(name=hst.sampled_from(sorted(_RANDOM_CONFIGS)),
+       t=hst.floats(0.0, 30.0),
+       pose=hst.tuples(hst.floats(-8.0, 8.0), hst.floats(-8.0, 8.0),
+                       hst.floats(-3 * math.pi, 3 * math.pi)),
+       v=hst.tuples(hst.floats(-3.0, 3.0), hst.floats(-6.0, 6.0)),
+       current=hst.tuples(hst.floats(-1.5, 1.5), hst.floats(-1.5, 1.5)),
+       omega=hst.tuples(hst.floats(-1.5, 1.5), hst.floats(-1.5, 1.5)))
+def test_bounded_guarantees_hold_at_random_states(name, t, pose, v, current, omega):
+    """The law's claims at any state (the law has no domain restriction on the state:
+    that is its point), each as fu2018_bounded.py and fu_bounds.py state it. Currents are
+    drawn within ±1.5 × the limit (10 A without one), motor speeds within ±1.5 × the speed
+    whose back-EMF is supply + R·limit (so the cases where no voltage can hold the limit
+    are drawn too):
+
+    * |V| ≤ supply, always (the window lies within ±supply even when degenerate): exact.
+    * I* within the supply's headroom (±(supply − voltage_margin) − Ka ω)/R and ±limit,
+      when those intervals overlap; so |I*| ≤ limit whenever |Ka ω| ≤ supply −
+      voltage_margin + R·limit (else the lower bound wins, as documented).
+    * the next sample's current on the ideal motor (the law's R, L, Ka; ω held over the
+      period: the window's model), I⁺ = a I + (1 − a)(V − Ka ω)/R, a = e^(−R Ts/L), within
+      ±limit whenever some voltage within ±supply could do that (the window is not
+      degenerate); the current moves monotonically from I to I⁺, so it stays within the
+      limit over the period if it starts there. Tolerance: rounding, 8 ulps of the terms
+      of I⁺ (V is a difference of Ka ω and k(±limit − a I)), no physics.
+    * the kinematic corrections within their bounds, and on the circle (constant vd, so the
+      law's sampled extremes are exact) the demanded rim speeds |v1*| + E|v2*| within
+      w = 0.98 · supply · P/(n Ka), to rounding (1e-12 m/s).
+    """
+    ctrl = _random_law(name)
+    supply, limit, _ = _RANDOM_CONFIGS[name]
+    mp, r = PARAMS.motors[0], PARAMS.robot
+    R, L, Ka, margin = mp.R, mp.L, mp.Ka, ctrl.options.voltage_margin
+    scale = limit if math.isfinite(limit) else 10.0  # A
+    w_emf = (supply + R * scale) / Ka
+    cur = (current[0] * scale, current[1] * scale)
+    om = (omega[0] * w_emf, omega[1] * w_emf)
+    rec = ctrl.step(t, pose, v, cur, om)
+    assert all(math.isfinite(x) for x in (*rec.V, *rec.I_star, *rec.I_star_dot))
+    assert max(abs(x) for x in rec.V) <= supply
+    a = math.exp(-R * TS / L)
+    k = R / (1.0 - a)
+    eps = np.finfo(float).eps
+    for i in range(2):
+        hi = min(limit, (supply - margin - Ka * om[i]) / R)
+        lo = max(-limit, (-supply + margin - Ka * om[i]) / R)
+        ulp = 4 * eps * (scale + abs(Ka * om[i]) / R)
+        if lo <= hi:
+            assert lo - ulp <= rec.I_star[i] <= hi + ulp
+        if abs(Ka * om[i]) <= supply - margin + R * limit:
+            assert abs(rec.I_star[i]) <= limit + ulp
+        event("I* clamped" if rec.I_star[i] != rec.I_star_nominal[i] else "I* not clamped")
+        feasible = (Ka * om[i] + k * (-limit - a * cur[i]) <= supply
+                    and Ka * om[i] + k * (limit - a * cur[i]) >= -supply)
+        event("window feasible" if feasible else "window degenerate")
+        if feasible and math.isfinite(limit):
+            event("V in the window's interior" if rec.V[i] == rec.V_nominal[i]
+                  else "V on the window's edge")
+            nxt = a * cur[i] + (1.0 - a) * (rec.V[i] - Ka * om[i]) / R
+            tol = 8 * eps * (abs(a * cur[i]) + (1 - a) * (abs(rec.V[i]) + abs(Ka * om[i])) / R
+                             + scale)
+            assert abs(nxt) <= limit + tol
+    nu, om_star = rec.corrections
+    assert abs(om_star) <= ctrl.heading_max
+    assert ctrl.speed_lo <= nu <= ctrl.speed_hi
+    if name.startswith("circle"):
+        w = 0.98 * supply * r.wheel_radius / (mp.gear * Ka)
+        assert max(abs(x) for x in rec.wheel_demand) <= w + 1e-12
+
+
 def test_bounded_refuses_a_reference_the_supply_cannot_drive():
     """The circle's outer wheel needs 2.25 m/s; 10 V drives 0.98·10·0.2 = 1.96 m/s."""
     with pytest.raises(ControllerConfigError, match=r"2\.25 m/s") as err:
@@ -286,28 +373,88 @@ def test_bounded_refuses_a_reference_the_supply_cannot_drive():
 
 
 def test_bounded_12v_mujoco_stays_within_the_supply_and_converges():
-    """Targets: |V| ≤ 12 V every step, |e| < 1e-2 after 15 s (measured 1.20e-3); the
-    paper's law on the same scenario is 4.8-6.9 m off after 15 s (measured)."""
+    """Targets: |V| ≤ 12 V every step, |e| < 1e-2 after 15 s; the paper's law on the same
+    scenario is 4.8-6.9 m off after 15 s (measured). |I| ≤ 8 A up to the window's one
+    approximation, as on the ideal plant: (Ka/L)·max|ω̇|·Ts²/2 with ω̇ from MuJoCo's motor
+    speeds. After 8 s, what is left is the contact creep's floor: the run equals the same
+    scenario on the creep model (tests/creep_floor.py: the ideal plant with the contact's
+    sideways drift c v1 v2 and its drag, from the model's solref, solimp and timestep),
+    sample by sample within the creep terms' relative accuracy (1 − dmax) + h|u1d| = 1.1 %
+    of the floor (measured: floor 1.20e-3 m, gap 0.7 % of it; the old bound, 1.5e-3, was
+    the measured 1.21e-3 plus 25 %)."""
     scenario = _shipped("bounded_12v")
-    steps = _run(scenario)
+    setup = resolve(scenario, "bounded_12v.yaml")
+    steps: list = []
+    run_closed_loop(setup, steps.append)
     V = np.array([s.V for s in steps])
     assert np.array_equal(V, np.array([s.V_applied for s in steps]))
     assert np.max(np.abs(V)) <= 12.0
-    assert np.max(np.abs([s.I for s in steps])) <= 8.0 + 0.01  # slack as on the ideal plant
+    mp = setup.controller_params.motors[0]
+    omega = np.array([s.omega for s in steps])
+    slack = mp.Ka / mp.L * np.max(np.abs(np.diff(omega, axis=0))) / TS * TS**2 / 2
+    assert np.max(np.abs([s.I for s in steps])) <= 8.0 + slack
     assert _max_e(steps, 15.0) < 1e-2
-    assert _max_e(steps, 8.0) < 1.5e-3  # measured 1.21e-3: the contact-creep floor
+    model, accuracy = creep_model_run(setup)
+    _, floor, gap = floor_gap(steps, model, 8.0)
+    assert gap <= accuracy * floor
     assert _max_e(_run(scenario, "fu2018"), 15.0) > 1.0
 
 
 def test_bounded_matches_fu2018_on_mujoco_when_nothing_saturates():
-    """The paper's scenario at 48 V: no clamp is ever active, and max |e| after 8 s is
-    within 10 % of fu2018's (both measured 1.20e-3)."""
-    scenario = _shipped("fu2018_circle")
-    bounded, paper = _run(scenario, "fu2018_bounded"), _run(scenario, "fu2018")
+    """The paper's scenario at 48 V. (1) With lyapunov_radius none the bounded law is the
+    paper's law written differently (corrections in body velocities, chained coordinates
+    about the centroid, 1e-16 m off the origin): evaluated on every state of fu2018's
+    MuJoCo run, it gives fu2018's voltages to rounding, |ΔV| ≤ 16 ulps × cond(R2ᵀB2KN) ×
+    the sum of the magnitudes of the terms of (48) (I* solves a system with that matrix;
+    V adds the five terms). Measured: 5 % of that bound at most. (2) With the default
+    lyapunov_radius (the law as shipped) no clamp is ever active along its own run, and
+    its error after 8 s is the contact creep's floor: the creep model's run (tests/
+    creep_floor.py) sample by sample within its relative accuracy, 1.1 % (measured 0.6 %).
+    The old check, max |e| within 10 % of fu2018's, allowed 1e4 times what the laws
+    differ by after 8 s (2e-8 m, from the bounded V1 in the transient)."""
+    data = _data("fu2018_circle")
+    data["controller"]["fu2018_bounded"] = {"lyapunov_radius": None}
+    scenario = parse_scenario(data, "fu2018_circle.yaml")
+    setup = resolve(scenario, "fu2018_circle.yaml", kind="fu2018")
+    inputs: list = []
+    paper_step = setup.controller.step
+
+    def recording(*args):
+        inputs.append(args)
+        return paper_step(*args)
+
+    setup.controller.step = recording
+    paper: list = []
+    run_closed_loop(setup, paper.append)
+    same = resolve(scenario, "fu2018_circle.yaml", kind="fu2018_bounded").controller
+    assert same.options.lyapunov_radius is None
+    P, E = same.plant.robot.wheel_radius, same.plant.robot.half_axle
+    L, R, Ka, bn = (np.array([getattr(m, k) for m in same.plant.motors])
+                    for k in ("L", "R", "Ka", "KN"))
+    bn = bn * np.array([m.gear for m in same.plant.motors])
+    eps = np.finfo(float).eps
+    worst = 0.0
+    for args, p in zip(inputs, paper, strict=True):
+        b = same.step(*args)
+        x3 = p.x[2]
+        H = np.array([[x3 + E, x3 - E], [1.0, 1.0]])
+        terms = (bn * np.abs(np.array([x3 + E, x3 - E]) * p.eps[0] + p.eps[1]) / P
+                 + np.abs(L * p.I_star_dot) + np.abs(R * p.I) + np.abs(Ka * args[4])
+                 + np.abs(np.array(same.Lambda) * p.zeta))
+        bound = 16 * eps * np.linalg.cond(H) * terms
+        diff = np.abs(np.array(b.V) - p.V)
+        assert np.all(diff <= bound)
+        worst = max(worst, float(np.max(diff / bound)))
+    assert worst > 0.0  # not the same computation: the check is of rounding, not identity
+    setup = resolve(_shipped("fu2018_circle"), "fu2018_circle.yaml", kind="fu2018_bounded")
+    bounded: list = []
+    run_closed_loop(setup, bounded.append)
     assert all(s.I_star == s.I_star_nominal for s in bounded)
     assert all(s.V_nominal == s.V for s in bounded)
     assert all(s.corrections == s.corrections_linear for s in bounded)
-    assert _max_e(bounded, 8.0) == pytest.approx(_max_e(paper, 8.0), rel=0.1)
+    model, accuracy = creep_model_run(setup)
+    _, floor, gap = floor_gap(bounded, model, 8.0)
+    assert gap <= accuracy * floor
 
 
 def test_large_initial_error_converges_where_the_paper_does_not():
@@ -326,22 +473,23 @@ def test_large_initial_error_converges_where_the_paper_does_not():
 @pytest.mark.parametrize("heading", [-math.pi / 2, -math.pi / 4, math.pi / 4, math.pi / 2])
 def test_ellipse_ratio2_converges_from_heading_errors_up_to_half_pi(heading):
     """The 2 m × 1 m ellipse (heading rate 0.4-1.6 rad/s) at 48 V, lmi.alpha auto: max |e|
-    after 8 s measured 1.33e-3 to 1.37e-3 for these headings. The paper's law (same α)
-    diverges from ±π/2 (the run stops at 10 m within 3.4 s)."""
+    after 8 s measured 1.37e-3 for these headings (α = 0.5 with W ⪰ μI; 1.33e-3 to 1.37e-3
+    with the former α = 0.136 with W ⪰ I). The paper's law (same design)
+    fails from ±π/2: 5.1-7.0 m off after 8 s, asking up to 1.8 kV (measured; with the
+    former W ⪰ I design at α = 0.136 its run stopped at 10 m within 3.4 s)."""
     data = _data("ellipse_ratio2")
     data["initial_state"]["pose"][2] = heading
     data["duration"] = 12.0
     data["controller"]["fu2018"] = {"lmi": {"alpha": "auto"}}
     scenario = parse_scenario(data, "ellipse_ratio2.yaml")
     setup = resolve(scenario, "ellipse_ratio2.yaml")
-    assert setup.controller.design.alpha_used < 0.5
+    # W >= I has gains only up to alpha 0.27 here; auto designs at 0.5 with W >= mu I
+    assert (setup.controller.design.alpha_used, setup.controller.design.formulation) == (
+        0.5, "W >= mu I")
     steps = _run(scenario)
     assert _max_e(steps, 8.0) < 3e-3
     if abs(heading) == math.pi / 2:
-        from nh_mj.core.plant import DivergenceError
-
-        with pytest.raises(DivergenceError):
-            _run(scenario, "fu2018")
+        assert _max_e(_run(scenario, "fu2018"), 8.0) > 1.0
 
 
 # ---- the adaptive law -----------------------------------------------------------------
@@ -424,17 +572,42 @@ def test_adaptive_projection_keeps_the_estimates_in_range():
 
 @pytest.mark.parametrize("name", ["adaptive_ka_plus20", "adaptive_ka_minus20"])
 def test_adaptive_removes_the_steady_error_of_a_wrong_ka_on_mujoco(name):
-    """Targets: max |e| over the last 5 s below 2e-3 (measured 1.23e-3, 1.22e-3) against
-    fu2018's 0.138 m, 0.132 m; K̂a within 2 % of the true Ka (measured 0.08 %). R, which
-    the model has right, is not excited: R̂ is moved by the start-up transient (measured
-    to 0.79-0.87 Ω, 0.87-0.93 Ω) and then stays there, the steady current being ~1 mA."""
+    """fu2018 keeps 0.138 m, 0.132 m (> 0.1 m) of steady error with this Ka error; the
+    adaptive law removes all but the contact creep's floor, and K̂a reaches what its
+    update law's equilibrium allows on MuJoCo.
+
+    Where K̂a settles: K̂̇a = −γKa ζ ω stops at ζ = 0, where the current loop's equation
+    gives K̃a ω = (R2ᵀB2KN)ᵀε − R̃ I: zero on the ideal plant (ε, I → 0 on a steady
+    circle), but on MuJoCo the creep leaves ε ≠ 0 and its drag a steady current, so K̂a is
+    biased. Both are in the creep model (tests/creep_floor.py), which runs the same
+    scenario: K̂a on MuJoCo must equal the creep model's within the model's relative
+    accuracy (1 − dmax) + h|u1d| of that bias, plus twice the standard deviation of
+    MuJoCo's K̂a over the last 10 s (it wanders with the chassis' pitching between its
+    casters, which the model leaves out: its ζ averages ±4e-6 A over 1 s windows); and the
+    same scenario on the ideal plant (c = 0) must leave no bias at that resolution (noise-
+    free convergence to the true Ka). Measured: biases +0.066 %, +0.082 % of Ka on MuJoCo,
+    the model's 1.3 % and 1.1 % of those lower, within about half the tolerance (the old
+    test allowed 2 % of Ka, 25 times the bias). The tracking error after 15 s is the
+    creep model's within the same 1.1 % (floor 1.22e-3 m, gap 0.6 %).
+
+    R, which the model has right, is not excited: R̂ is moved by the start-up transient
+    (measured to 0.79-0.87 Ω, 0.87-0.93 Ω) and then stays there, the steady current being
+    ~1 mA."""
     scenario = _shipped(name)
     setup = resolve(scenario, name)
     steps: list = []
     run_closed_loop(setup, steps.append)
-    assert _max_e(steps, 15.0) < 2e-3
+    model, accuracy = creep_model_run(setup)
+    _, floor, gap = floor_gap(steps, model, 15.0)
+    assert gap <= accuracy * floor
     true_ka = np.array([m.Ka for m in setup.true_params.motors])
-    np.testing.assert_allclose(steps[-1].Ka_hat, true_ka, rtol=0.02)
+    ka = np.array([s.Ka_hat for s in steps])
+    bias = np.array(model[-1].Ka_hat) - true_ka
+    wander = np.std(ka[-10000:], axis=0)
+    assert np.all(np.abs(bias) > 1e-4 * true_ka)  # the creep does bias it: the test sees it
+    assert np.all(np.abs(ka[-1] - model[-1].Ka_hat) <= accuracy * np.abs(bias) + 2 * wander)
+    ideal, _ = creep_model_run(setup, creep=False)
+    assert np.all(np.abs(np.array(ideal[-1].Ka_hat) - true_ka) <= accuracy * np.abs(bias))
     R = np.array([s.R_hat for s in steps])
     assert np.all(np.abs(R[-1] - 1.0) > 0.05) and np.all(np.abs(R[-1] - R[-10000]) < 1e-6)
     assert _max_e(_run(scenario, "fu2018"), 15.0) > 0.1

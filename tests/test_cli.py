@@ -68,7 +68,8 @@ BAD = {
     "unknown solver": (_paper(controller={"fu2018": {"lmi": {"solver": "NOSOLVER"}}}),
                        "controller.fu2018.lmi.solver: 'NOSOLVER' is not an installed cvxpy "
                        "solver"),
-    "infeasible LMI": (_paper(controller={"fu2018": {"lmi": {"alpha": 50.0}}}),
+    # α beyond 2αε_W + T²ε_W² < D²/T² − 1 (lmi.py): with W >= mu I every smaller α has a gain
+    "infeasible LMI": (_paper(controller={"fu2018": {"lmi": {"alpha": 1.0e7}}}),
                        "controller.fu2018.lmi: LMI (23) is infeasible"),
     "current loop above the sampling bound": (
         _paper(controller={"fu2018": {"current_bandwidth": 3000.0}}),
@@ -154,6 +155,10 @@ def test_run_writes_summary_and_plots(tmp_path):
     assert all(c["passed"] for c in summary["checks"])
     assert summary["scenario"]["as_given"] == (SCENARIO_DIR / "fu2018_circle.yaml").read_text()
     assert "settling time to 1e-2" in res.stdout and "real-time factor" in res.stdout
+    # which α the LMI design used and why (lmi.alpha: auto, the default)
+    why = "auto -> 0.5 (cap; largest feasible >= 16, where the search stops)"
+    assert summary["controller"]["design_alpha"] == why
+    assert f"LMI design: alpha = {why}, W >= I, K = (-2.849, -4.827)" in res.stdout
 
 
 def test_list_validate_schema():
@@ -236,7 +241,7 @@ def test_compare_runs_each_law_and_tabulates_what_each_run_logged(tmp_path):
 def test_compare_reports_a_refused_law_in_its_row_and_runs_the_others(tmp_path):
     """fu2018 cannot be built with an infeasible LMI option of its own; fu2018_torque,
     whose options are its own section, still runs."""
-    data = _paper(duration=1.0, controller={"fu2018": {"lmi": {"alpha": 50.0}}})
+    data = _paper(duration=1.0, controller={"fu2018": {"lmi": {"alpha": 1.0e7}}})
     data["render"] = {"enabled": False}
     path = _write(tmp_path, data)
     # validate refuses the file (its own kind is fu2018) ...

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from stored_records import assert_records_close, tolerances
 
 from nh_mj.core.controllers import REGISTRY, controller_class, register
 from nh_mj.core.controllers.base import ControllerContext
@@ -103,8 +104,10 @@ def test_disturbance_table_matches_the_schema():
 
 def test_legacy_log_reads_back_as_the_same_fu2018_records():
     """tests/data/fu2018_v0.1.mcap was written by nh-mj 0.1 (schema nh_mj.ControlStep,
-    lyapunov as a plain 5-vector) for the paper's scenario on the ideal plant, 0.05 s.
-    Read back, it is the fu2018 record type, equal bit for bit to a run of today's code."""
+    lyapunov as a plain 5-vector) for the paper's scenario on the ideal plant, 0.05 s, on
+    another machine. Read back, it is the fu2018 record type, and equal to a run of
+    today's code within the tolerance that ulps times the closed loop's conditioning over
+    those 51 steps give (tests/stored_records.py); bit for bit only on one machine."""
     logged = read_steps(LEGACY_LOG)
     kind, signals, schema = stored_signals(LEGACY_LOG)
     assert (kind, schema) == ("fu2018", "nh_mj.ControlStep")
@@ -112,11 +115,24 @@ def test_legacy_log_reads_back_as_the_same_fu2018_records():
     data = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
     data.update(duration=0.05, plant="ideal")
     data.pop("render")
-    steps: list = []
-    run_closed_loop(resolve(parse_scenario(data, "x.yaml")), steps.append)
+
+    def run(pose: tuple[float, float, float]) -> list:
+        steps: list = []
+        start = {**data, "initial_state": {**data["initial_state"], "pose": list(pose)}}
+        run_closed_loop(resolve(parse_scenario(start, "x.yaml")), steps.append)
+        return steps
+
+    pose = tuple(data["initial_state"]["pose"])
+    steps = run(pose)
     assert len(logged) == len(steps) == 51
-    assert logged == steps
-    assert read_steps(LEGACY_LOG, recover=True) == steps
+    tol = tolerances(run, pose)
+    assert_records_close(logged, steps, tol)
+    assert read_steps(LEGACY_LOG, recover=True) == logged  # the same file, read two ways
+    # the tolerance is tight enough to see the smallest change a law could make: a gain
+    # moved by one part in 1e9
+    data["controller"] = {**data["controller"], "fu2018": {"k1": 2.0 * (1 + 1e-9)}}
+    with pytest.raises(AssertionError):
+        assert_records_close(logged, run(pose), tol)
 
 
 def _nh_mj(*args: str) -> subprocess.CompletedProcess:

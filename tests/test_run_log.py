@@ -21,6 +21,7 @@ from mcap.reader import make_reader
 
 from nh_mj.io.mcap_log import EVENTS_TOPIC, read_steps
 from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
+from nh_mj.run.resolve import resolve
 from nh_mj.run.run import run_scenario
 
 PAPER_PATH = SCENARIO_DIR / "fu2018_circle.yaml"
@@ -52,7 +53,10 @@ def test_log_holds_the_runs_record_exactly(full_run):
     assert meta["run_end"]["status"] == "completed"
     assert meta["run_end"]["steps"] == "20001"
     assert json.loads(meta["scenario.resolved"]["json"])["duration"] == 20.0
-    assert "K = [-2.848" in meta["controller"]["lmi"]
+    # the design the run used, as this machine solves it (the LMI's K differs by ulps
+    # between machines, so no digits are typed here; test_lmi checks the design itself)
+    setup = resolve(_scenario()[0], str(PAPER_PATH))
+    assert meta["controller"]["lmi"] == setup.controller.design.report()
     assert b"nh_mj.dcmotor" in attachments["robot.xml"]
     assert summary.statistics.message_count > 20001 and summary.chunk_indexes
 

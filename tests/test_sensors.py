@@ -15,6 +15,7 @@ import yaml
 from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
 from nh_mj.run.loop import make_environment_and_policy
 from nh_mj.run.resolve import resolve
+from nh_mj.sim import robot_model as rm
 
 STD = {"pose": [0.002, 0.003, 0.004], "velocity": [0.01, 0.02], "current": 0.05,
        "motor_speed": 0.2}
@@ -47,14 +48,52 @@ def _raw(env) -> dict:
     return {"pose": np.array([x, y, theta]), "omega": gear * wheel, "gear": gear}
 
 
+def _wheel_contacts(env) -> list:
+    """(contact point − wheel centre distance r_i, slip s_i of the wheel's material point
+    at the contact along the horizontal forward direction ẑ × axle) of wheels 1, 2, from
+    MuJoCo's contacts and its own kinematics."""
+    m, d = env.physics.model.ptr, env.physics.data.ptr
+    out = []
+    axle, _, _ = rm.chassis_axes(np.array(env.physics.named.data.qpos["root"][3:7]))
+    forward = np.array([-axle[1], axle[0], 0.0]) / math.hypot(axle[0], axle[1])
+    vel = np.zeros(6)
+    for name in rm.WHEEL_GEOMS:
+        g = m.geom(name).id
+        c = next(c for c in d.contact[:d.ncon] if g in (c.geom1, c.geom2))
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, g, vel, 0)
+        arm = c.pos - d.geom_xpos[g]
+        out.append((float(np.linalg.norm(arm)),
+                    float((vel[3:] + np.cross(vel[:3], arm)) @ forward)))
+    return out
+
+
 def test_noise_free_encoder_velocity_is_the_no_slip_kinematics_of_the_true_motion():
     """Without noise, v from the encoders is P(w1 + w2)/2, P(w1 − w2)/(2E) of the wheel
-    joint speeds, and once the robot rolls on the circle it matches the chassis' true body
-    velocity to the wheels' slip (the contact creep: a slip ratio of at most 1.6e-4 on
-    this circle, models/diffdrive/README.md; bound 5e-4)."""
+    joint speeds (to 1e-12), and once the robot rolls on the circle it differs from the
+    chassis' true body velocity by what the no-slip kinematics leaves out, each read from
+    MuJoCo's state: the wheel joint speed is w_i = (c_i − s_i)/r_i + ω_x, with c_i = V ±
+    E v2 the wheel centre's horizontal forward speed (V = v1/cos φ: v1 is measured along
+    the chassis' forward axis, pitched by φ), r_i the distance from the centre to the
+    contact point (P less half the ≈1 µm penetration), s_i the horizontal forward slip of
+    the wheel's material point at the contact, and ω_x the chassis' angular velocity about
+    the axle (it pitches freely between its casters: its centre of mass is on the axle), so
+
+        v1,enc = Σ_i P (c_i − s_i)/(2 r_i) + P ω_x,
+        v2,enc = [P (c_1 − s_1)/r_1 − P (c_2 − s_2)/r_2]/(2E).
+
+    The slip is the bound's one physics term: the contact's velocity constraint leaves out
+    J̇q̇, so the yaw rate turning the sideways creep v_lat into the forward direction leaves
+    a forward slip |s| ≤ |v2 v_lat| dmax/B (the same mechanism as the creep, one order
+    down: 2e-6 m/s here, the slip measured ≈ 1e-6). Checked: the difference less the
+    radius and pitch terms within P/r_min·|s|max (v1) and P/(E r_min)·|s|max (v2), the
+    difference itself being up to 2.9e-4 m/s (mostly P ω_x) and 1.4e-5 rad/s (the wheels'
+    unequal penetration). The old bound, rel 5e-4, was not derived."""
     setup, env, policy = _env({"pose": [0, 0, 0], "velocity": [0, 0], "current": 0,
                                "motor_speed": 0}, duration=9.0)
     P, E = setup.true_params.robot.wheel_radius, setup.true_params.robot.half_axle
+    model = env.physics.model.ptr
+    wheel = model.geom(rm.WHEEL_GEOMS[0])
+    damper = float(wheel.solimp[1]) / float(-wheel.solref[1])  # dmax/B (s)
     ts = env.reset()
     for k in range(9000):
         obs = ts.observation
@@ -66,8 +105,21 @@ def test_noise_free_encoder_velocity_is_the_no_slip_kinematics_of_the_true_motio
         assert math.remainder(obs["pose"][2] - raw["pose"][2], 2 * math.pi) == \
             pytest.approx(0.0, abs=1e-12)
         if k >= 8000:  # settled on the circle (1e-2 after 3.3 s): the true velocity
-            true = env.physics.body_velocity()
-            assert obs["velocity"] == pytest.approx(true, rel=5e-4)
+            v1, v2 = env.physics.body_velocity()
+            qvel = env.physics.named.data.qvel["root"]
+            axle, _, _ = rm.chassis_axes(np.array(env.physics.named.data.qpos["root"][3:7]))
+            v_lat = float(np.dot(axle, qvel[:3]))
+            (r1, s1), (r2, s2) = _wheel_contacts(env)
+            _, forward, _ = rm.chassis_axes(np.array(env.physics.named.data.qpos["root"][3:7]))
+            V = v1 / math.sqrt(1.0 - forward[2] ** 2)
+            c1, c2 = V + E * v2, V - E * v2
+            pitch = P * float(qvel[3])  # free joint: angular velocity in the body frame
+            slip = abs(v2 * v_lat) * damper
+            assert max(abs(s1), abs(s2)) <= slip
+            d1 = obs["velocity"][0] - (P * c1 / r1 + P * c2 / r2) / 2 - pitch
+            d2 = obs["velocity"][1] - (P * c1 / r1 - P * c2 / r2) / (2 * E)
+            assert abs(d1) <= P / min(r1, r2) * slip + 1e-12
+            assert abs(d2) <= P / (E * min(r1, r2)) * slip + 1e-12
         ts = env.step(policy(ts))
 
 

@@ -1,25 +1,31 @@
 """nh-mj sweep as a user runs it: bad sweep files, --dry-run and --expand, results that
-match single runs, do not depend on the workers or the chunks, survive a killed worker
-and a Ctrl-C (--resume), from the CLI and from Python. Clusters bind to 127.0.0.1."""
+match single runs (converged verdicts too, and the rule without a bound), do not depend
+on the workers or the chunks, survive a killed worker, a crash and a SIGKILL (--resume),
+from the CLI and from Python. Clusters bind to 127.0.0.1. The kills land at a place the
+test knows (tests/sweep_gate.py), never after a sleep."""
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
+import math
 import os
 import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from sweep_gate import GatePlugin, blocked, preload_env, wait_for
 
 import nh_mj
 from nh_mj.io.sweep_spec import parse_sweep
+from nh_mj.run.run import run_scenario
 from nh_mj.sweeps import cluster
 from nh_mj.sweeps.run import run_sweep
 
@@ -117,18 +123,35 @@ def _single_run_summary(tmp_path: Path, path: Path, i: int) -> dict:
     return json.loads((tmp_path / f"r{i}" / "summary.json").read_text())
 
 
+def _judged(summary: dict) -> tuple[bool, float | None]:
+    """The single run's verdict on SMALL's one error bound (t >= 2.5 s, also its expect
+    time): converged as the sweep defines it (completed, and every ``expect.max_error``
+    check passed; the voltage check is not the sweep's to judge), and max |e| over the
+    bound's window, as nh-mj run reports it."""
+    bounds = [c for c in summary["checks"] if c["name"].startswith("max |e|")]
+    assert [c["name"] for c in bounds] == ["max |e| for t >= 2.5 s"]
+    return (summary["status"] == "completed" and all(c["passed"] for c in bounds),
+            bounds[0]["value"])
+
+
 def test_exact_sweep_runs_are_their_single_runs_bit_for_bit(tmp_path):
     """exact: true evaluates each law as nh-mj run does: the trajectories are the single
     runs' bit for bit, the saturated transients included, so peaks and settling times are
     equal exactly; the energy is a sum the sweep takes online and the run by numpy's
-    pairwise summation: equal to n·2⁻⁵³ ≈ 3.3e-13 relative (n = 3000 terms), bound 1e-12."""
+    pairwise summation: equal to n·2⁻⁵³ ≈ 3.3e-13 relative (n = 3000 terms), bound 1e-12.
+    The status, the converged verdict and max |e| after the expect time (a max over the
+    same records, free of summation order) are equal exactly, on a sample holding both
+    verdicts (run 4 converged; 0 and 8 did not)."""
     doc = copy.deepcopy(SMALL)
     doc["exact"] = True
     path = _write(tmp_path, doc)
     table = run_sweep(parse_sweep(doc, "exact.yaml"), tmp_path / "out", workers=1)
+    assert list(table["converged"].iloc[[0, 4, 8]]) == [False, True, False]
     for i in (0, 4, 8):
         summary = _single_run_summary(tmp_path, path, i)
         row = table.iloc[i]
+        assert (row["status"], row["converged"]) == (summary["status"], _judged(summary)[0])
+        assert row["max_e"] == _judged(summary)[1]
         assert summary["metrics"]["peak_V"] == row["peak_V_applied"]
         assert summary["metrics"]["peak_I"] == row["peak_I"]
         assert summary["electrical_energy_J"] == pytest.approx(row["energy_J"], rel=1e-12)
@@ -142,18 +165,106 @@ def test_vectorised_sweep_runs_match_their_single_runs_to_1e9(tmp_path, serial):
     not clip the closed loop contracts them: the single run's metrics equal the sweep's
     to 1e-9 (measured ~1e-13). In a saturated transient the wheels slip and the loop
     amplifies them: run 0 (asks 158 V of a 48 V supply) differs by ~1e-7 in its energy,
-    which is what exact: true is for (previous test)."""
+    which is what exact: true is for (previous test). max |e| after the expect time too
+    (1e-9), and the verdict is the same: the nearest to the 0.05 bound, run 4's 0.040, is
+    0.2 of it away, far beyond 1e-9."""
     path = _write(tmp_path, SMALL)
     unclipped = [i for i in range(9) if serial.iloc[i]["clipped_s"] == 0.0]
     assert unclipped, "the sample must hold runs the supply does not clip"
     for i in unclipped:
         summary = _single_run_summary(tmp_path, path, i)
         row = serial.iloc[i]
+        assert (row["status"], row["converged"]) == (summary["status"], _judged(summary)[0])
+        assert row["max_e"] == pytest.approx(_judged(summary)[1], rel=1e-9)
         assert summary["metrics"]["peak_V"] == pytest.approx(row["peak_V_applied"],
                                                              rel=1e-9)
         assert summary["metrics"]["peak_I"] == pytest.approx(row["peak_I"], rel=1e-9)
         assert summary["electrical_energy_J"] == pytest.approx(row["energy_J"], rel=1e-9)
         assert summary["metrics"]["max_e_tail"] is not None
+
+
+BOUND = [{"after": 2.5, "max": 0.05}]
+VERDICTS = {  # four runs of SMALL's robot (zip), one of each outcome
+    "initial_state.pose[0]": [2.0, 4.0, 3.0, 4.0],
+    "initial_state.pose[1]": [1.0, -1.0, 1.0, 0.0],
+    "expect.max_error": [BOUND, BOUND, BOUND, []],
+}
+
+
+def test_converged_status_and_errors_are_their_single_runs(tmp_path):
+    """The sweep's verdicts checked against single runs (nh-mj run's runner on each
+    --expand'ed scenario), one run of each outcome: converged (max |e| 0.0087 m after
+    2.5 s, bound 0.05), not converged (0.081), diverged (|e| reaches abort_error = 5 m at
+    t = 1.77 s, before the window: max |e| and the RMS are null, as the single run's
+    check value is), and not judged (no bound: converged is NA, the errors are taken over
+    the second half of the run). exact: true makes the records the single runs' bit for
+    bit, so the status, the stop time, max |e| and the verdict are equal exactly, and the
+    RMS to its summation order: n·2⁻⁵³ ≈ 3.3e-13 relative for n ≤ 3000 records (online
+    sum against numpy's pairwise mean), bound 1e-12. The test computes the RMS, max |e|
+    and the verdict from the single run's records itself, not with the package's metrics.
+    The CLI's summary counts over the judged runs only, and says why."""
+    doc = copy.deepcopy(SMALL)
+    doc.update(exact=True, combine="zip",
+               axes=[{"key": k, "values": v} for k, v in VERDICTS.items()])
+    doc["set"].update({"expect.abort_error": 5.0, "outputs.plots": False})
+    path = _write(tmp_path, doc)
+    res = _cli("sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1",
+               "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert ("fu2018: 1 / 3 converged (1 runs without a bound not judged), 1 diverged"
+            in res.stdout), res.stdout
+    table = pd.read_parquet(tmp_path / "out" / "results.parquet")
+    assert list(table["status"]) == ["completed", "completed", "diverged", "completed"]
+    assert table["converged"].tolist() == [True, False, False, pd.NA]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (summary["runs"], summary["judged"], summary["converged"]) == (4, 3, 1)
+    assert summary["success_rate"] == pytest.approx(1 / 3)
+    assert summary["convergence"] == "1 of 4 runs not judged: no expect.max_error bound"
+    sweep = parse_sweep(doc, str(path))
+    for i, row in table.iterrows():
+        scenario = sweep.scenario(i)
+        single = run_scenario(scenario, yaml.safe_dump(sweep.scenario_data(i)),
+                              tmp_path / f"single{i}", progress=False, log=False)
+        t = np.array([s.t for s in single.steps])
+        e = np.array([s.e for s in single.steps])
+        assert row["status"] == single.status
+        if single.status == "diverged":
+            assert row["stop_time"] == t[-1] and "exceeds" in row["reason"]
+        else:
+            assert pd.isna(row["stop_time"]) and t[-1] == pytest.approx(3.0, abs=1e-9)
+        after = min((b["after"] for b in VERDICTS["expect.max_error"][i]), default=1.5)
+        tail = e[t >= after]
+        if len(tail) == 0:
+            assert pd.isna(row["max_e"]) and pd.isna(row["rms_e_position"])
+            assert pd.isna(row["rms_e_heading"])
+        else:
+            rms = np.sqrt(np.mean(tail * tail, axis=0))
+            assert row["max_e"] == np.abs(tail).max()
+            assert row["rms_e_position"] == pytest.approx(math.hypot(*rms[:2]), rel=1e-12)
+            assert row["rms_e_heading"] == pytest.approx(rms[2], rel=1e-12)
+        bounds = scenario.expect.max_error
+        if not bounds:
+            assert pd.isna(row["converged"])
+        else:
+            met = [len(e[t >= b.after]) > 0 and np.abs(e[t >= b.after]).max() <= b.max
+                   for b in bounds]
+            assert row["converged"] == (single.status == "completed" and all(met))
+            assert row["converged"] == (single.status == "completed" and all(
+                c.passed for c in single.checks if c.name.startswith("max |e|")))
+
+
+def test_convergence_is_not_judged_without_a_bound():
+    """No run with an expect.max_error bound: converged, the success rate and its interval
+    are null (not the 100 % that all([]) would give), and the summary says why (a mixed
+    sweep, through the CLI and its map: the previous test)."""
+    from nh_mj.sweeps.results import convergence
+
+    none = convergence(pd.Series([pd.NA] * 3, dtype="boolean"))
+    assert none == {"judged": 0, "converged": None, "success_rate": None,
+                    "success_rate_ci95": None,
+                    "convergence": "3 of 3 runs not judged: no expect.max_error bound"}
+    some = convergence(pd.Series([True, False, True, False], dtype="boolean"))
+    assert "convergence" not in some and some["success_rate"] == 0.5
 
 
 def test_results_do_not_depend_on_the_workers_or_the_chunks(tmp_path, serial):
@@ -179,39 +290,49 @@ def test_local_cluster_binds_to_loopback(monkeypatch):
 
 
 def test_a_killed_worker_loses_nothing(tmp_path, serial):
-    """Two workers; the one that is running a chunk is killed (SIGKILL) mid-chunk. The
-    scheduler reruns its chunk elsewhere and the table equals the serial one."""
+    """Two workers; the one running chunk 1 (runs 4..7) is killed (SIGKILL) mid-chunk,
+    at a known place: a gate (tests/sweep_gate.py, a Dask WorkerPlugin) holds the first
+    task of that chunk until the test, which polls for the gate's marker, kills it. The
+    scheduler saw the worker die while it processed that task (its remove-worker event),
+    the chunk ran a second time in another process, and the table equals the serial one.
+    Nothing here depends on timing: the poll only waits, with a timeout as a guard."""
     from dask.distributed import Client, LocalCluster
 
+    gate = tmp_path / "gate"
+    gate.mkdir()
     local = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                          host="127.0.0.1", dashboard_address=None,
                          worker_dashboard_address=None)
-    killed: dict[str, object] = {}
+    result: dict[str, object] = {}
 
-    def kill_a_busy_worker() -> None:
-        with Client(local.scheduler_address) as watcher:
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline:
-                busy = {w: keys for w, keys in watcher.processing().items()
-                        if any(str(k).startswith("nh-mj-chunk") for k in keys)}
-                if busy:
-                    address = next(iter(busy))
-                    pids = watcher.run(os.getpid, workers=[address])
-                    killed.update(address=address, keys=busy[address])
-                    os.kill(pids[address], signal.SIGKILL)
-                    return
-                time.sleep(0.02)
+    def sweep() -> None:
+        try:
+            result["table"] = run_sweep(parse_sweep(copy.deepcopy(SMALL), "small.yaml"),
+                                        tmp_path / "k", scheduler=local.scheduler_address)
+        except BaseException as exc:  # re-raised in the test's thread
+            result["error"] = exc
 
     try:
-        thread = threading.Thread(target=kill_a_busy_worker)
-        thread.start()
-        table = run_sweep(parse_sweep(copy.deepcopy(SMALL), "small.yaml"), tmp_path / "k",
-                          scheduler=local.scheduler_address)
-        thread.join()
+        with Client(local.scheduler_address) as client:
+            client.register_plugin(GatePlugin(str(gate), held=[4], once=True))
+            thread = threading.Thread(target=sweep)
+            thread.start()
+            held = wait_for(lambda: blocked(gate).get(4), "chunk 1 to reach the gate")
+            os.kill(held["pid"], signal.SIGKILL)
+            thread.join(timeout=240)
+            assert not thread.is_alive(), "the sweep did not finish after the kill"
+            events = [msg for _, msg in client.get_events("all")
+                      if msg.get("action") == "remove-worker"
+                      and msg.get("worker") == held["worker"]]
     finally:
         local.close()
-    assert killed, "no worker was seen running a chunk"
-    pd.testing.assert_frame_equal(table, serial)
+    if "error" in result:
+        raise result["error"]
+    assert events and not events[0]["expected"], events
+    assert held["key"] in events[0]["processing-tasks"]
+    starts = [p.name for p in gate.glob("started-4-*")]
+    assert len(starts) == 2 and f"started-4-{held['pid']}" in starts, starts
+    pd.testing.assert_frame_equal(result["table"], serial)
 
 
 def test_resume_skips_the_chunks_already_done(tmp_path, serial, monkeypatch):
@@ -243,6 +364,56 @@ def test_resume_skips_the_chunks_already_done(tmp_path, serial, monkeypatch):
     other["set"]["duration"] = 2.9
     with pytest.raises(cluster.SweepResumeError, match="different sweep"):
         run_sweep(parse_sweep(other, "other.yaml"), out, workers=1, resume=True)
+
+
+def test_cli_resume_after_a_sigkill_on_dask(tmp_path, serial):
+    """nh-mj sweep --workers 2 (a LocalCluster) killed with SIGKILL once exactly one chunk
+    file is written. A gate (tests/sweep_gate.py, that every worker loads as a Dask
+    preload) holds each of the three chunks as it starts; the test lets the first one
+    held go on, polls until its file is written, and kills the sweep: the other chunks are
+    held or waiting behind a held one, so none can have finished (no timing involved,
+    whichever worker got which chunk). Then what a crash can leave beyond what the atomic
+    write allows: a temp file cut short, and a chunk file whose data a power cut lost (the
+    first half of the done chunk's bytes, under another chunk's name). --resume (without
+    the gate) keeps the done chunk (its file untouched), redoes the other two, and
+    results.parquet equals the uninterrupted serial run's exactly (neither the chunks nor
+    the workers change a result: test_results_do_not_depend_on_the_workers_or_the_chunks)."""
+    path = _write(tmp_path, SMALL)
+    out, gate = tmp_path / "out", tmp_path / "gate"
+    chunks = out / "chunks"
+    names = [f"chunk_{c:05d}.parquet" for c in range(3)]  # runs 0..3, 4..7, 8
+    gate.mkdir()
+    with open(tmp_path / "killed.log", "w") as log:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "nh_mj.cli", "sweep", str(path), "--out", str(out),
+             "--workers", "2", "--quiet"], stdout=log, stderr=subprocess.STDOUT,
+            env={**os.environ, **preload_env(gate, held=[0, 4, 8], once=False)},
+            start_new_session=True)  # its own process group: its workers die with it
+        try:
+            wait_for(lambda: proc.poll() is not None or blocked(gate), "a chunk held")
+            assert proc.poll() is None, (tmp_path / "killed.log").read_text()
+            first = min(blocked(gate))
+            (gate / f"release-{first}").touch()
+            done = chunks / names[first // SMALL["chunk"]]
+            wait_for(lambda: proc.poll() is not None or done.is_file(), "its chunk file")
+            os.kill(proc.pid, signal.SIGKILL)
+            assert proc.wait(timeout=60) == -signal.SIGKILL
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)  # the orphaned workers, still held
+            proc.wait(timeout=60)
+    assert sorted(p.name for p in chunks.iterdir()) == [done.name]
+    assert not (out / "results.parquet").exists()
+    kept = (done.read_bytes(), done.stat().st_mtime_ns, done.stat().st_ino)
+    lost, cut = (n for n in names if n != done.name)
+    (chunks / lost).write_bytes(kept[0][:len(kept[0]) // 2])
+    (chunks / cut).with_suffix(".tmp").write_bytes(kept[0][:100])
+    res = _cli("sweep", str(path), "--out", str(out), "--workers", "2", "--resume",
+               "--quiet")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert (done.read_bytes(), done.stat().st_mtime_ns, done.stat().st_ino) == kept
+    assert sorted(p.name for p in chunks.iterdir()) == names
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "results.parquet"), serial)
 
 
 def test_cli_and_python_give_the_same_table_and_pictures(tmp_path, serial):

@@ -20,8 +20,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.interpolate import CubicSpline
 
 from nh_mj.core.chained import FloatArray, chained_rhs, phi
 
@@ -312,6 +310,10 @@ class Tabulated:
                              f"{len(self.u1d)} and {len(self.u2d)}")
         if len(t) < 4 or t[0] != 0.0 or np.any(np.diff(t) <= 0.0):
             raise ValueError("t must start at 0 and increase, with at least 4 samples")
+        # scipy.integrate takes 0.7 s to import: only a tabulated reference pays for it
+        from scipy.integrate import solve_ivp
+        from scipy.interpolate import CubicSpline
+
         spline = CubicSpline(t, np.column_stack([self.u1d, self.u2d]))
         x0 = phi(self.qd0)
         sol = solve_ivp(lambda tt, x: chained_rhs(x, spline(tt)), (0.0, float(t[-1])), x0,

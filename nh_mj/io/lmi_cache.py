@@ -2,9 +2,10 @@
 
 Entries are JSON files under ``$NH_MJ_CACHE_DIR/lmi`` (default ``~/.cache/nh-mj/lmi``),
 keyed by every input of the design (order, D and T bit for bit, the options, the cvxpy
-version, and for α = auto the rule that picks α from the largest feasible one). An entry
-read back is verified against (22) and its recorded α before it is used; a corrupt, stale
-or failing entry is solved again and overwritten.
+version, the formulations tried, and for α = auto the rule that picks α from the largest
+feasible one and where its search stops). An entry read back is verified against (22) and
+its recorded α before it is used; a corrupt, stale or failing entry is solved again and
+overwritten.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from pathlib import Path
 from nh_mj.core import lmi
 from nh_mj.core.lmi import LMIDesign, LMIInfeasibleError, LMIOptions, design_gain, verify
 
-_VERSION = 3  # of the entry format (3: alpha_used, alpha_max; alpha None = auto)
+_VERSION = 4  # of the entry format (3: alpha_used, alpha_max; alpha None = auto;
+#              4: formulation, and the fallback W >= mu I)
 
 
 def cache_dir() -> Path:
@@ -29,9 +31,11 @@ def cache_dir() -> Path:
 
 def _key(n: int, D: float, T: float, options: LMIOptions) -> str:
     key = {"v": _VERSION, "n": n, "D": float(D).hex(), "T": float(T).hex(),
-           "opt": asdict(options), "cvxpy": importlib.metadata.version("cvxpy")}
+           "opt": asdict(options), "cvxpy": importlib.metadata.version("cvxpy"),
+           "forms": [*lmi.FORMULATIONS, lmi.SCALED_W_FLOOR]}
     if options.auto:  # the design then also depends on how α is chosen
-        key["auto"] = [lmi.AUTO_ALPHA_CAP, lmi.AUTO_ALPHA_FRACTION, lmi.AUTO_ALPHA_TOL]
+        key["auto"] = [lmi.AUTO_ALPHA_CAP, lmi.AUTO_ALPHA_FRACTION, lmi.AUTO_ALPHA_TOL,
+                       lmi.ALPHA_SEARCH_MAX]
     blob = json.dumps(key, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 

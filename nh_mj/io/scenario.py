@@ -14,12 +14,13 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib.util
+import os
 import sys
 import typing
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from nh_mj.core.controllers import DEFAULT_KIND, REGISTRY, controller_class
@@ -31,6 +32,7 @@ from nh_mj.core.reference import (
     Line,
     Tabulated,
 )
+from nh_mj.io import yaml_read
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 # scenarios/ of the checkout, or the copy a regular (non-editable) install ships in nh_mj/
@@ -55,6 +57,11 @@ class ScenarioError(ValueError):
         message = f"{file}: {path}: {problem}" if path else f"{file}: {problem}"
         super().__init__(_one_line(message))
 
+    def __reduce__(self) -> tuple:
+        """Picklable, as a sweep's Dask worker sends it back (a run whose law cannot be
+        built)."""
+        return type(self), (self.file, self.path, self.problem)
+
 
 def _one_line(text: str) -> str:
     """``text`` with control characters (a key named "\n", a line break in a value)
@@ -67,10 +74,21 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
-Pos = Annotated[float, Field(gt=0.0)]
+TINY = sys.float_info.min
+"""The least positive number a field accepts (the smallest normal float, 2.2e-308): a
+positive value below it is subnormal, and dividing by it overflows to inf."""
+Pos = Annotated[float, Field(ge=TINY)]
 NonNeg = Annotated[float, Field(ge=0.0)]
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
+WORKSPACE = 1e4
+"""|x|, |y| of every position, and the largest reference size (m): far beyond any floor a
+robot here drives on, and small enough that squares and sums of positions stay finite."""
+Coord = Annotated[float, Field(ge=-WORKSPACE, le=WORKSPACE)]
+Size = Annotated[float, Field(ge=1e-3, le=WORKSPACE)]
+"""A reference's radius or semi-axis (m), 1 mm to 10 km."""
+Point = tuple[Coord, Coord]
+Pose = tuple[Coord, Coord, float]
 
 
 class Payload(_Model):
@@ -125,7 +143,8 @@ class ControllerBase(_Model):
     """What every law shares; each registered law adds its own section under its kind
     (``controller.fu2018``, ``controller.kanayama``, …), built from its Options class."""
 
-    rate: Pos = Field(1000.0, description="control rate (Hz), zero-order hold between")
+    rate: Annotated[float, Field(ge=0.01, le=1e6)] = Field(
+        1000.0, description="control rate (Hz), from 0.01 Hz to 1 MHz, zero-order hold between")
     model_mismatch: Mismatch = Mismatch()
     perfect_state: bool = Field(True, description="the controller reads the simulator's "
                                 "true state; false: only what sensors give (with noise)")
@@ -159,6 +178,8 @@ def options_model(cls: type) -> type[_Model]:
     for f in dataclasses.fields(cls):
         hint = hints[f.name]
         bounds = {k: f.metadata[k] for k in _BOUNDS if k in f.metadata}
+        if bounds.get("gt") == 0.0:  # positive: normal too, as Pos (1/x must not overflow)
+            bounds["ge"] = TINY
         doc = f.metadata.get("doc")
         if dataclasses.is_dataclass(hint):
             sub = options_model(hint)
@@ -166,24 +187,33 @@ def options_model(cls: type) -> type[_Model]:
         else:
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             fields[f.name] = (hint, Field(default, description=doc, **bounds))
-    return create_model(cls.__name__, __base__=_Model, __doc__=cls.__doc__, **fields)
+
+    def _options_check(self: _Model) -> _Model:
+        """The Options class's own checks (its __post_init__, e.g. lmi.alpha >= 0, which
+        no bound of a union can say), as a validation error naming the key."""
+        _to_dataclass(cls, self)  # ValueError "name: problem" → one line
+        return self
+
+    return create_model(cls.__name__, __base__=_Model, __doc__=cls.__doc__,
+                        __validators__={"_options_check": model_validator(mode="after")(
+                            _options_check)}, **fields)
 
 
 class Circle(_Model):
     kind: Literal["circle"]
-    radius: Pos = Field(description="m")
+    radius: Size = Field(description="m")
     rate: Pos = Field(description="angular rate about the centre (rad/s)")
-    center: Vec2 = (0.0, 0.0)
+    center: Point = (0.0, 0.0)
     direction: Literal["ccw", "cw"] = "ccw"
     phase: float = Field(0.0, description="angle of the start point about the centre (rad)")
 
 
 class EllipseRef(_Model):
     kind: Literal["ellipse"]
-    a: Pos = Field(description="semi-axis along the ellipse's x (m)")
-    b: Pos = Field(description="semi-axis along the ellipse's y (m)")
+    a: Size = Field(description="semi-axis along the ellipse's x (m)")
+    b: Size = Field(description="semi-axis along the ellipse's y (m)")
     rate: Pos = Field(description="parameter rate (rad/s)")
-    center: Vec2 = (0.0, 0.0)
+    center: Point = (0.0, 0.0)
     psi: float = Field(0.0, description="orientation of the ellipse's x axis (rad)")
     direction: Literal["ccw", "cw"] = "ccw"
     phase: float = 0.0
@@ -193,10 +223,15 @@ class TabulatedRef(_Model):
     """ud(t) at sample times, driving the chained system from the reference's pose0."""
 
     kind: Literal["tabulated"]
-    t: list[float] = Field(description="sample times (s), from 0, increasing, >= 4 samples")
-    u1d: list[float] = Field(description="heading rate u1d at t (rad/s)")
-    u2d: list[float] = Field(description="chained input u2d at t (m/s)")
-    pose0: Vec3 = Field(description="(x, y, θ) of the reference at t = 0 (m, m, rad); "
+    # Bounded, so that integrating the table (DOP853 at 1e-12) takes bounded time: no
+    # run is longer than 600 s, and no robot here turns at 100 rad/s or drives at 100 m/s.
+    t: list[Annotated[float, Field(ge=0.0, le=600.0)]] = Field(
+        description="sample times (s), from 0, increasing, >= 4 samples, at most 600 s")
+    u1d: list[Annotated[float, Field(ge=-100.0, le=100.0)]] = Field(
+        description="heading rate u1d at t (rad/s), |u1d| <= 100")
+    u2d: list[Annotated[float, Field(ge=-100.0, le=100.0)]] = Field(
+        description="chained input u2d at t (m/s), |u2d| <= 100")
+    pose0: Pose = Field(description="(x, y, θ) of the reference at t = 0 (m, m, rad); "
                         "θ = 0 faces +y")
 
 
@@ -207,7 +242,7 @@ class LineRef(_Model):
     speed: Pos = Field(description="m/s")
     heading: float = Field(0.0, description="θd (rad); θ = 0 faces +y, so the line runs "
                            "along (−sin θd, cos θd)")
-    start: Vec2 = Field((0.0, 0.0), description="(x, y) of the reference at t = 0 (m)")
+    start: Point = Field((0.0, 0.0), description="(x, y) of the reference at t = 0 (m)")
 
 
 class FigureEightRef(_Model):
@@ -215,9 +250,9 @@ class FigureEightRef(_Model):
     1: for the laws that need none)."""
 
     kind: Literal["figure8"]
-    size: Pos = Field(description="half-width a (m)")
+    size: Size = Field(description="half-width a (m)")
     rate: Pos = Field(description="parameter rate (rad/s)")
-    center: Vec2 = (0.0, 0.0)
+    center: Point = (0.0, 0.0)
 
 
 ReferenceSpec = Annotated[Circle | EllipseRef | TabulatedRef | LineRef | FigureEightRef,
@@ -225,15 +260,15 @@ ReferenceSpec = Annotated[Circle | EllipseRef | TabulatedRef | LineRef | FigureE
 
 
 class InitialState(_Model):
-    pose: Vec3 = Field(description="(x, y, θ) of O (m, m, rad); θ = 0 faces +y (the "
+    pose: Pose = Field(description="(x, y, θ) of O (m, m, rad); θ = 0 faces +y (the "
                        "paper's convention: θ_here = θ_REP103 − π/2)")
     velocity: Vec2 = Field((0.0, 0.0), description="(forward m/s, yaw rate rad/s)")
 
 
 class Physics(_Model):
-    timestep: Annotated[float, Field(gt=0.0, le=0.01)] = Field(
-        1e-3, description="MuJoCo timestep (s), at most 10 ms; the control period must be a "
-        "whole number of timesteps")
+    timestep: Annotated[float, Field(ge=1e-6, le=0.01)] = Field(
+        1e-3, description="MuJoCo timestep (s), from 1 µs to 10 ms; the control period must "
+        "be a whole number of timesteps")
 
 
 class PayloadStep(_Model):
@@ -260,7 +295,8 @@ Disturbance = Annotated[PayloadStep | FrictionChange | Push, Field(discriminator
 
 
 class SensorNoise(_Model):
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="of the noise generator "
+                                              "(numpy's default_rng: >= 0)")
     pose: tuple[NonNeg, NonNeg, NonNeg] = Field((0.0, 0.0, 0.0),
                                                 description="std of x, y (m), θ (rad)")
     velocity: tuple[NonNeg, NonNeg] = Field((0.0, 0.0),
@@ -309,7 +345,7 @@ class Scenario(_Model):
                                "where a user's own controller registers itself")
     plant: Literal["mujoco", "ideal"] = Field("mujoco", description="the MJCF robot, or the "
                                               "paper's ideal model (50)-(52)")
-    duration: Annotated[float, Field(gt=0.0, le=600.0)] = Field(
+    duration: Annotated[float, Field(ge=TINY, le=600.0)] = Field(
         description="s, at most 600 (the run's record is kept in memory: ~2 KB per step)")
     robot: Robot = Robot()
     motors: Motors = Motors()
@@ -448,6 +484,11 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
         bound = next(iter(ctx.values()))
+        if kind == "greater_than_equal" and bound == TINY:  # Pos: "> 0", and normal
+            if isinstance(got, int | float) and got > 0.0:
+                return path, (f"must be at least {TINY:.4g} (below it 1/x overflows), "
+                              f"got {got!r}")
+            return path, f"must be > 0, got {got!r}"
         return path, f"must be {op} {bound:g}, got {got!r}"
     if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
         return path, f"must be a {'whole ' if kind.startswith('int') else ''}number, got {got!r}"
@@ -477,10 +518,21 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
     return path, f"{err['msg'][0].lower()}{err['msg'][1:]}, got {got!r}"
 
 
+NO_PLUGINS_ENV = "NH_MJ_NO_PLUGINS"
+"""Set to 1 (``--no-plugins``), a file that names plug-ins is refused before any is
+imported; in the environment, so that a sweep's worker processes refuse them too."""
+
+
 def load_plugins(paths: list[Any], file: str) -> None:
     """Import the Python files a scenario names in ``plugins`` (relative to the scenario
-    file), once each: they register their controllers. ScenarioError naming the entry."""
+    file), once each: they register their controllers. Importing runs the file's code,
+    as pytest runs a conftest.py: a scenario from someone else can run anything, which
+    ``NH_MJ_NO_PLUGINS=1`` (``--no-plugins``) refuses. ScenarioError naming the entry."""
     base = Path(file).parent
+    if paths and os.environ.get(NO_PLUGINS_ENV) == "1":
+        raise ScenarioError(file, "plugins", f"names {len(paths)} Python file(s), which would "
+                            "run as code; refused by --no-plugins (read them, then run "
+                            "without it)")
     for i, entry in enumerate(paths):
         key = f"plugins[{i}]"
         if not isinstance(entry, str):
@@ -527,8 +579,12 @@ def _laws_for(curve: Curve) -> list[str]:
     return out
 
 
-def parse_scenario(data: Any, file: str) -> Scenario:
-    """Validate a loaded YAML document; raise ScenarioError (one line) on the first error."""
+def parse_scenario(data: Any, file: str, kinds: Iterable[str] | None = None) -> Scenario:
+    """Validate a loaded YAML document; raise ScenarioError (one line) on the first error.
+
+    ``kinds``: the laws whose Assumption 1 the reference is checked against (default: the
+    scenario's ``controller.kind``; ``()``: none, for ``nh-mj compare``, which checks each
+    law it runs when it builds it)."""
     if not isinstance(data, dict):
         raise ScenarioError(file, "", "must be a YAML mapping of keys to values")
     plugins = data.get("plugins", [])
@@ -547,48 +603,22 @@ def parse_scenario(data: Any, file: str) -> Scenario:
     if scenario.duration > curve.period and isinstance(curve, Tabulated):
         raise ScenarioError(file, "duration", f"{scenario.duration:g} s is longer than the "
                             f"reference table (reference.t ends at {curve.period:g} s)")
-    check_reference(scenario, curve, scenario.controller.kind, file)
+    for kind in (scenario.controller.kind,) if kinds is None else kinds:
+        check_reference(scenario, curve, kind, file)
     return scenario
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe YAML loader that refuses a key given twice in one mapping (YAML would keep
-    the last one silently)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: set = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} is given twice", key_node.start_mark)
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
 
 
 def read_yaml(path: str | Path, what: str = "scenario",
               error: type[ScenarioError] = ScenarioError) -> tuple[Any, str]:
-    """The YAML document of a file and its text; ``error`` (one line naming the file) for
-    a file that cannot be read, is not UTF-8 text, or is not valid YAML (duplicate keys
-    included). ``what`` names the kind of file in the message."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise error(str(path), "", f"cannot be read ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise error(str(path), "", f"is not a UTF-8 text file (byte {exc.start}); "
-                    f"a {what} is a YAML file") from None
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader), text
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise error(str(path), "", f"is not valid YAML ({where}{problem})") from None
+    """The YAML document of a file and its text, read in bounded time and memory
+    (:mod:`nh_mj.io.yaml_read`); ``error`` (one line naming the file) for what cannot be
+    read. ``what`` names the kind of file in the message."""
+    return yaml_read.read_yaml(path, what, error)
 
 
-def load_scenario(path: str | Path) -> tuple[Scenario, str]:
-    """Read and validate a scenario file; returns the scenario and the text as given."""
+def load_scenario(path: str | Path, kinds: Iterable[str] | None = None
+                  ) -> tuple[Scenario, str]:
+    """Read and validate a scenario file; returns the scenario and the text as given.
+    ``kinds``: as for :func:`parse_scenario`."""
     data, text = read_yaml(path)
-    return parse_scenario(data, str(path)), text
+    return parse_scenario(data, str(path), kinds), text

@@ -271,7 +271,11 @@ class Sweep:
     @property
     def base_scenario(self) -> Scenario:
         if not hasattr(self, "_base"):
-            self._base = parse_scenario(copy.deepcopy(self.base_data), f"{self.file} base")
+            # with the law swept, each run's reference is checked against its own law
+            # (scenario(i)), not against the base's
+            kinds = () if "controller.kind" in self.keys else None
+            self._base = parse_scenario(copy.deepcopy(self.base_data), f"{self.file} base",
+                                        kinds)
         return self._base
 
 

@@ -47,6 +47,7 @@ class RunResult:
     video: Path | None = None
     frames: int = 0
     notes: list[str] = field(default_factory=list)
+    lmi: str | None = None  # the LMI design's α and why, for laws designed by (23)
 
     @property
     def real_time_factor(self) -> float:
@@ -101,6 +102,7 @@ def controller_report(setup: Setup) -> dict[str, Any]:
     design = getattr(setup.controller, "design", None)
     return {"kind": setup.kind, "options": asdict(setup.controller.options),
             "design": asdict(design) if design is not None else None,
+            "design_alpha": design.alpha_choice if design is not None else None,
             "design_report": design.report() if design is not None else None}
 
 

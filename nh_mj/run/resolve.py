@@ -13,6 +13,7 @@ import numpy as np
 
 from nh_mj.core.controllers import controller_class
 from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
+from nh_mj.core.feasibility import describe, excesses, reference_demand
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import AssumptionError, Reference
 from nh_mj.io.lmi_cache import cached_design
@@ -142,3 +143,21 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
     return Setup(scenario=scenario, kind=kind, model=model, mjcf=mjcf,
                  true_params=true_params, controller_params=controller_params,
                  reference=reference, controller=controller, supply=supply)
+
+
+def reference_warning(scenario: Scenario, file: str = "scenario",
+                      setup: Setup | None = None) -> str | None:
+    """One line (naming ``file`` and ``reference``) if the reference asks the true robot
+    for more than its supply or its driver's current limit (``motors.current_limit``)
+    can give, over the run's duration, whatever the law (nh_mj.core.feasibility); None
+    when it can be driven. ``setup``: an already resolved one (else the model is
+    compiled here; ScenarioError if it does not)."""
+    if setup is None:
+        model, _, true_params = _compile(scenario, file)
+        supply = float(np.min(model.actuator_ctrlrange[:, 1]))
+    else:
+        true_params, supply = setup.true_params, setup.supply
+    d = reference_demand(curve_of(scenario.reference).sample, scenario.duration, true_params)
+    limit = scenario.motors.current_limit
+    found = excesses(d, supply, math.inf if limit is None else limit)
+    return f"{file}: reference: {describe(d, found)}" if found else None

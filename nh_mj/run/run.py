@@ -27,6 +27,15 @@ from nh_mj.run.resolve import Setup, resolve
 from nh_mj.sim.render import RenderUnavailable, gl_problem
 
 
+def _lmi_line(setup: Setup) -> str | None:
+    """The law's LMI design in one line (its α and why, the formulation, K), or None."""
+    design = getattr(setup.controller, "design", None)
+    if design is None:
+        return None
+    return (f"alpha = {design.alpha_choice}, {design.formulation}, "
+            f"K = ({', '.join(f'{k:.4g}' for k in design.K)})")
+
+
 def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
                  progress: bool = True, log: bool = True, viewer: bool = False,
                  warn: Callable[[str], None] | None = None,
@@ -110,7 +119,8 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
     result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
                        metrics=metrics, energy=energy, wall_time=wall,
                        checks=checks_of(scenario, steps, metrics), video=video,
-                       frames=recorder.frames if recorder is not None else 0, notes=notes)
+                       frames=recorder.frames if recorder is not None else 0, notes=notes,
+                       lmi=_lmi_line(setup))
     write_summary(result, setup, source)
     if scenario.outputs.plots and len(steps) >= 2:
         write_plots(steps, out_dir, f"{scenario.description} ({setup.kind})")

@@ -26,8 +26,10 @@ ROW_COLUMNS = ("run", "controller", "status", "converged", "stop_time", "reason"
 Errors are judged over t >= the run's expect time (its earliest ``expect.max_error``
 bound, else half the run): rms_e_position = √(RMS e_x² + RMS e_y²) (m), rms_e_heading
 (rad), max_e = max_i |e_i| (m or rad). converged: the run completed and met its
-``expect.max_error`` bounds (the voltage and current bounds are reported, not judged).
-Settling times (s) are null when never reached; stop_time and reason
+``expect.max_error`` bounds (the voltage and current bounds are reported, not judged);
+NA (not judged) for a run whose scenario has no ``expect.max_error`` bound: convergence
+needs a bound to mean anything, and ``all([])`` would call every completed run converged,
+however large its error. Settling times (s) are null when never reached; stop_time and reason
 are null unless the run diverged."""
 
 
@@ -42,7 +44,7 @@ def typed(rows: list[dict[str, Any]]) -> pd.DataFrame:
     table = pd.DataFrame(rows)
     for name in FLOAT_COLUMNS:
         table[name] = pd.to_numeric(table[name], errors="coerce").astype("float64")
-    table["converged"] = table["converged"].astype(bool)
+    table["converged"] = table["converged"].astype("boolean")  # NA: not judged
     table["run"] = table["run"].astype("int64")
     return table
 
@@ -75,7 +77,7 @@ def run_chunk(data_json: str, file: str, runs: tuple[int, ...]) -> list[dict[str
         row: dict[str, Any] = dict(zip(sweep.keys, sweep.values(i), strict=True))
         row.update(
             run=i, controller=sc.controller.kind, status=r.status,
-            converged=r.status == "completed" and all(
+            converged=None if not sc.expect.max_error else r.status == "completed" and all(
                 max(r.max_e[r.windows.index(b.after)]) <= b.max
                 for b in sc.expect.max_error),
             stop_time=_finite(r.stop_time) if r.status != "completed" else None,

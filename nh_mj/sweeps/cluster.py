@@ -1,5 +1,6 @@
 """A sweep spread over a Dask cluster: chunks of robots, one task each; results written
-per chunk as they arrive, so that ``--resume`` skips the chunks already done.
+per chunk as they arrive, so that ``--resume`` skips the chunks already done (those whose
+file reads back with exactly their runs; any other is run again).
 
 By default a ``LocalCluster`` on this machine: one single-threaded worker process per
 core, bound to 127.0.0.1 (the dashboard too). ``scheduler="tcp://HOST:PORT"`` submits the same
@@ -92,8 +93,25 @@ def _prepare(out_dir: Path, digest: str, resume: bool) -> None:
     else:
         for old in chunk_dir.glob("*.parquet") if chunk_dir.is_dir() else ():
             old.unlink()
+    for tmp in chunk_dir.glob("*.tmp") if chunk_dir.is_dir() else ():
+        tmp.unlink()  # a write that a kill cut short
     chunk_dir.mkdir(parents=True, exist_ok=True)
     manifest.write_text(json.dumps({"digest": digest}) + "\n")
+
+
+def _is_done(out_dir: Path, chunk: Chunk) -> bool:
+    """Whether the chunk's file is there, reads, and holds exactly its runs. Anything else
+    is run again: no file, or one a crash left unreadable (truncated or empty: the rename
+    in :func:`_write_chunk` is atomic, but a power cut can persist the rename before the
+    data)."""
+    path = out_dir / CHUNK_DIR / chunk.file
+    if not path.is_file():
+        return False
+    try:
+        runs = tuple(pd.read_parquet(path)["run"])
+    except (OSError, ValueError, KeyError):  # pyarrow's ArrowInvalid is a ValueError
+        return False
+    return runs == chunk.runs
 
 
 def _write_chunk(out_dir: Path, chunk: Chunk, rows: list[dict[str, Any]]) -> None:
@@ -129,7 +147,7 @@ def execute(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
     data_json = worker_document(sweep)
     chunks = plan_chunks(sweep)
     _prepare(out_dir, sweep_digest(sweep), resume)
-    done = {c.index for c in chunks if (out_dir / CHUNK_DIR / c.file).is_file()}
+    done = {c.index for c in chunks if _is_done(out_dir, c)}
     todo = [c for c in chunks if c.index not in done]
     runs_done = sum(len(c.runs) for c in chunks if c.index in done)
     steps_done = 0

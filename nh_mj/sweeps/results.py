@@ -39,18 +39,32 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+NOT_JUDGED = "not judged: no expect.max_error bound"
+"""What the summary says of runs whose scenario has no ``expect.max_error`` bound: their
+``converged`` is NA, and they count in neither the converged runs nor the success rate."""
+
+
+def convergence(converged: pd.Series) -> dict[str, Any]:
+    """Counts and success rate over the runs whose convergence was judged (converged not
+    NA): ``judged``, ``converged``, ``success_rate`` and its 95 % Wilson interval; the last
+    three None when no run was judged, and ``convergence`` says why."""
+    judged = int(converged.notna().sum())
+    ok = int(converged.sum())
+    doc: dict[str, Any] = {"judged": judged, "converged": ok if judged else None,
+                           "success_rate": ok / judged if judged else None,
+                           "success_rate_ci95": (list(wilson_interval(ok, judged))
+                                                 if judged else None)}
+    if judged < len(converged):
+        doc["convergence"] = f"{len(converged) - judged} of {len(converged)} runs {NOT_JUDGED}"
+    return doc
+
+
 def summarise(sweep: Sweep, table: pd.DataFrame, timing: dict[str, float]) -> dict[str, Any]:
-    n = len(table)
-    ok = int(table["converged"].sum())
-    lo, hi = wilson_interval(ok, n)
-    by_kind = {kind: {"runs": len(g), "converged": int(g["converged"].sum()),
-                      "success_rate": float(g["converged"].mean()),
-                      "success_rate_ci95": list(wilson_interval(int(g["converged"].sum()),
-                                                                len(g)))}
+    by_kind = {kind: {"runs": len(g), **convergence(g["converged"])}
                for kind, g in table.groupby("controller", sort=True)}
-    return {"description": sweep.spec.description, "runs": n, "converged": ok,
+    return {"description": sweep.spec.description, "runs": len(table),
+            **convergence(table["converged"]),
             "diverged": int((table["status"] == "diverged").sum()),
-            "success_rate": ok / n if n else None, "success_rate_ci95": [lo, hi],
             "by_controller": by_kind, "axes": sweep.keys, "timing": timing}
 
 
@@ -109,14 +123,16 @@ def _map(table: pd.DataFrame, kx: str, ky: str, others: list[str], title: str,
                         vmax=1.0, s=30, marker="s", linewidths=0)
         div = g["status"].to_numpy() == "diverged"
         ax.scatter(g[kx][div], g[ky][div], marker="x", c="red", s=24, label="diverged")
-        conv = g["converged"].to_numpy(dtype=bool)
+        conv = g["converged"].fillna(False).to_numpy(dtype=bool)  # NA: not judged
         ax.scatter(g[kx][conv], g[ky][conv], marker="o", facecolors="none",
                    edgecolors="white", s=12, linewidths=0.8, label="converged")
         values = key if isinstance(key, tuple) else (key,)
         label = ", ".join(f"{_short(k)} = {v:.3g}" if isinstance(v, float) else f"{v}"
                           for k, v in zip(by, values, strict=True))
+        judged = int(g["converged"].notna().sum())
         ax.set(xlabel=kx, ylabel=ky, aspect="equal",
-               title=f"{label}: converged {conv.sum()} / {len(g)}")
+               title=f"{label}: converged {conv.sum()} / {judged}" if judged
+               else f"{label}: convergence {NOT_JUDGED}")
         ax.title.set_fontsize(9)
     for ax in list(axs.flat)[len(groups):]:
         ax.axis("off")
@@ -158,10 +174,11 @@ def _histograms(table: pd.DataFrame, keys: list[str], title: str, path: Path) ->
     fig, axs = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.6 * rows), squeeze=False)
     ax = axs.flat[0]
     for kind, g in table.groupby("controller", sort=True):
-        ok = int(g["converged"].sum())
-        lo, hi = wilson_interval(ok, len(g))
+        c = convergence(g["converged"])
         ax.hist(_error(g), bins=30, alpha=0.6,
-                label=f"{kind}: {ok}/{len(g)} converged, 95 % CI [{lo:.3f}, {hi:.3f}]")
+                label=(f"{kind}: {c['converged']}/{c['judged']} converged, 95 % CI "
+                       "[{:.3f}, {:.3f}]".format(*c["success_rate_ci95"]) if c["judged"]
+                       else f"{kind}: convergence {NOT_JUDGED}"))
     ax.set(xlabel="log10 max |e| after the expect time", ylabel="runs")
     ax.legend(fontsize=7)
     for ax in list(axs.flat)[n:]:

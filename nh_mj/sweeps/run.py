@@ -15,6 +15,7 @@ from nh_mj.io.sweep_spec import Sweep
 from nh_mj.run.run import run_scenario
 from nh_mj.sweeps.cluster import execute
 from nh_mj.sweeps.results import write_results
+from nh_mj.sweeps.scenarios import check_batchable
 
 
 class SweepProgress:
@@ -40,7 +41,9 @@ class SweepProgress:
 def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False, progress: bool = False,
               log_runs: Sequence[int] = ()) -> pd.DataFrame:
-    """Run the sweep into ``out_dir``; the results table (one row per run)."""
+    """Run the sweep into ``out_dir``; the results table (one row per run). SweepError
+    (before anything runs) for runs that a batch cannot hold."""
+    check_batchable(sweep)
     out_dir.mkdir(parents=True, exist_ok=True)
     bar = SweepProgress(sweep.count, progress and sys.stderr.isatty())
     start = time.perf_counter()

@@ -22,6 +22,7 @@ from typing import Any
 
 import mujoco
 
+from nh_mj.io.sweep_spec import Sweep, SweepError
 from nh_mj.run.loop import sensors_of
 from nh_mj.run.resolve import model_path_of, resolve
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
@@ -51,6 +52,37 @@ def batch_key(scenario: Any) -> tuple:
             scenario.physics.timestep, m.model)
 
 
+_NOT_IN_A_BATCH = {
+    "plant": "a batch runs the MuJoCo robot only (plant: mujoco); run plant 'ideal' with "
+             "nh-mj run or nh-mj compare",
+    "disturbances": "not supported in a batch yet (a model change mid-run acts a physics "
+                    "step late in the single run's legacy step order, which mj_step cannot "
+                    "reproduce); remove them from the sweep's base, or run the scenario "
+                    "with nh-mj run",
+}
+
+
+def batch_problem(scenario: Any) -> tuple[str, str] | None:
+    """(key, problem) of what a batch cannot run in a scenario, or None."""
+    if scenario.plant != "mujoco":
+        return "plant", _NOT_IN_A_BATCH["plant"]
+    if scenario.disturbances:
+        return "disturbances", _NOT_IN_A_BATCH["disturbances"]
+    return None
+
+
+def check_batchable(sweep: Sweep) -> None:
+    """SweepError (one line) for a sweep whose runs a batch cannot hold: its base
+    scenario's plant or disturbances, or an axis that sweeps them (checked before any
+    chunk runs, so that no worker fails with a traceback)."""
+    if (problem := batch_problem(sweep.base_scenario)) is not None:
+        raise SweepError(sweep.file, f"base.{problem[0]}", problem[1])
+    for i, path in enumerate(sweep.paths):
+        if path[0] in _NOT_IN_A_BATCH:
+            raise SweepError(sweep.file, f"axes[{i}].key",
+                             f"{sweep.keys[i]}: {_NOT_IN_A_BATCH[path[0]]}")
+
+
 def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None = None
                           ) -> tuple[mujoco.MjModel, list[RobotSpec]]:
     """The batch model and one RobotSpec per scenario (its controller as ``resolve``
@@ -60,12 +92,8 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
     files = list(files) if files is not None else [f"scenario {i}" for i in range(len(scenarios))]
     first = batch_key(scenarios[0])
     for f, sc in zip(files, scenarios, strict=True):
-        if sc.plant != "mujoco":
-            raise ValueError(f"{f}: plant {sc.plant!r}: a batch runs the MuJoCo robot only")
-        if sc.disturbances:
-            raise ValueError(f"{f}: disturbances are not supported in a batch (a model change "
-                             "mid-run acts a physics step late in the single run's legacy "
-                             "step order, which mj_step cannot reproduce)")
+        if (problem := batch_problem(sc)) is not None:
+            raise ValueError(f"{f}: {problem[0]}: {problem[1]}")
         if batch_key(sc) != first:
             raise ValueError(f"{f}: model, motors, timestep or plant differ from "
                              f"{files[0]}'s; one batch compiles one model")

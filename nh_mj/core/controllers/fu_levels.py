@@ -39,8 +39,8 @@ class LMISettings:
     """Options of the gain design (23) and of the band of Assumption 1 it is made for."""
 
     alpha: float | Literal["auto"] = option(
-        0.5, "decay-rate margin α ≥ 0 of the LMI (1/s), or auto: the largest feasible α for "
-        "the band, found by bisection, halved and capped at 0.5 (docs/theory.md §4)")
+        "auto", "decay-rate margin α ≥ 0 of the LMI (1/s), or auto: the largest feasible α "
+        "for the band, found by bisection, halved and capped at 0.5 (docs/theory.md §4)")
     eps: float = option(1e-6, "strictness margin of the LMI", gt=0.0)
     solver: str = option("CLARABEL", "cvxpy SDP solver")
     D: float | None = option(None, "centre D of Assumption 1 (rad/s); default: the "

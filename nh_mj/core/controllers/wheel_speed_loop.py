@@ -67,7 +67,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm
 
 from nh_mj.core.controllers.base import (
     Controller,
@@ -185,6 +184,8 @@ def sampled_loop_radius(plant: PlantParams, gains: SpeedLoopGains, rate: float) 
     Ts = 1.0 / rate
     M = np.zeros((nx + 2, nx + 2))
     M[:nx, :nx], M[:nx, nx:] = A, B
+    from scipy.linalg import expm  # 0.25 s to import: only the speed-loop laws pay it
+
     E = expm(M * Ts)
     Phi, Gam = E[:nx, :nx], E[:nx, nx:]
     S = np.zeros((2, nx))
