@@ -86,9 +86,10 @@ def _value(value: float | None) -> str:
 def _print_summary(result) -> None:
     if result.lmi is not None:
         print(f"  LMI design: {result.lmi}")
-    if result.metrics is not None:
-        rows = [*result.metrics.rows(),
-                ("electrical energy", f"{result.energy:.3f} J"),
+    if any(v is not None for v in result.metrics.values()):
+        from nh_mj.core.metric_set import summary_rows
+
+        rows = [*summary_rows(result.metrics, result.status, result.after),
                 ("real-time factor", f"{result.real_time_factor:.1f}x")]
         width = max(len(k) for k, _ in rows)
         for key, value in rows:
@@ -205,6 +206,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                      f"known: {', '.join(sorted(REGISTRY))} (`nh-mj controllers`)", EXIT_USAGE)
     if len(set(kinds)) != len(kinds):
         return _fail("--controllers: a law is named twice", EXIT_USAGE)
+    from nh_mj.core.metric_set import window_note
     from nh_mj.run.compare import compare, table_rows
     from nh_mj.run.resolve import reference_warning
 
@@ -228,7 +230,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for r in rows:
         if r.message:
             print(f"  {r.kind}: {r.status}: {r.message}")
-    print(f"  errors: max_i |e_i| for t >= {rows[0].after:g} s; folder: {out_dir}")
+    print(f"  {window_note(rows[0].after)}; folder: {out_dir}")
     return EXIT_OK if all(r.status == "completed" for r in rows) else EXIT_FAILED
 
 

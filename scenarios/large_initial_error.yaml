@@ -6,8 +6,10 @@
 # speed corrections within 3 m/s, takes its chained coordinates about the circle's centre
 # (the paper's law, and the chained form, depend on the world origin), and converges.
 # Measured (MuJoCo, 1 kHz): max |e| 0.18 after 5 s, 2.59e-3 after 8 s, 1.81e-3 after 15 s
-# (the contact creep at 3 m/s); peak |V| 31.6 V, peak |I| 10.00 A (tests/test_beyond_paper.py
-# checks |I| at every step).
+# (the contact creep at 3 m/s); peak |I| 10.00 A; peak |V| asked 34.1 V, applied 31.6 V:
+# its voltage window acts at 486 of 20001 steps (2.4 %, for the current limit: the ask
+# never exceeds the supply), between 0.012 s and 3.567 s (python tools/bounded_clamp.py;
+# tests/test_beyond_paper.py checks |I| at every step).
 description: "7 m / π/2 initial error, circle about (4, -1), 10 A: the bounded law converges"
 duration: 20.0
 reference: {kind: circle, radius: 3.0, rate: 1.0, center: [4.0, -1.0]}

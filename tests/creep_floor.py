@@ -81,7 +81,7 @@ def _rk4(plant: IdealPlant, controller, s0: np.ndarray, duration: float, rate: f
         steps.append(rec)
         if k == n:
             break
-        V = rec.V
+        V = rec.V_applied  # what the law sends (V is its ask, before any bound of its own)
         for _ in range(substeps):
             k1 = plant.rhs(s, V)
             k2 = plant.rhs(s + 0.5 * h * k1, V)

@@ -2,17 +2,15 @@
 (``nh_mj.run.loop.run_closed_loop``, dm_control's Environment), one scenario per robot of
 one batch: initial pose and velocity, payload, wheel friction and damping, supply, sensor
 noise, model mismatch, a 500 Hz controller (2 substeps), another reference and another law
-(kanayama, through its scalar law).
+(kanayama, through its scalar law), and each kind of disturbance.
 
-Trajectories. With the scalar laws (``vectorise=False``) the batch evaluates each law as
-the single run does, so its records equal the single run's bit for bit: mujoco.batch's
-``mj_step`` on the state row is dm_control's ``mj_step2``/``mj_step1`` on the same state,
-and the first step, which dm_control takes after an ``mj_forward`` with the actuation
-disabled (``actuator_velocity`` left 0, so the back-EMF sees ω = 0), is reproduced
-(``legacy_first_step``; without it a robot that starts moving differs, tested). With the
-vectorised Fu law the arithmetic differs by ulps (numpy's fused complex multiply, its
-arctan2), which the contracting loop keeps at ulps: the records agree to 1e-9 (relative
-to max(1, |value|) in SI units) and so do the metrics.
+Trajectories. Both go through the closed-loop kernel (nh_mj.sim.kernel) and step with
+``mj_step`` (dm_control's ``legacy_step = False``). With the scalar laws
+(``vectorise=False``) the batch evaluates each law as the single run does, so its records
+equal the single run's bit for bit, disturbances included. With the vectorised Fu law the
+arithmetic differs by ulps (numpy's fused complex multiply), which the contracting loop
+keeps at ulps: the records agree to 1e-9 (relative to max(1, |value|) in SI units) and so
+do the metrics.
 
 Metrics, against numpy on the single run's records (nh_mj.core.metrics): max |e|, peak
 |V| asked and applied, peak |I|, settling times (None for never) exactly; RMS and energy
@@ -61,6 +59,12 @@ CASES = {
     "ellipse": {"reference": {"kind": "ellipse", "a": 2.5, "b": 2.0, "rate": 1.0},
                 "initial_state": {"pose": [3.5, 0.0, 0.5]}},
     "kanayama": {"controller": {"kind": "kanayama"}},
+    "payload_step": {"disturbances": [{"kind": "payload_step", "t": 0.2, "mass": 3.0,
+                                       "offset": [0.0, 0.1, 0.0]}]},
+    "friction_change": {"disturbances": [{"kind": "friction_change", "t": 0.15,
+                                          "friction": 0.3}]},
+    "push": {"disturbances": [{"kind": "push", "t": 0.1, "force": [20.0, -10.0],
+                               "duration": 0.05}]},
 }
 SAMPLE_TIMES = (0.0, 0.1, 0.35, 3.0)
 
@@ -183,8 +187,7 @@ def test_expect_checks_equal_the_runners(batch, scenarios, singles):
     vectorised, result = batch
     for i, (sc, steps) in enumerate(zip(scenarios, singles, strict=True)):
         expected = [(c.name, c.bound, c.value) for c in
-                    checks_of(sc, steps, tracking_metrics(*(signal_array(steps, n) for n in (
-                        "t", "e", "V_applied", "I"))))]
+                    checks_of(sc, steps)]
         got = checks(sc, result, i)
         assert [(n, b) for n, b, _ in got] == [(n, b) for n, b, _ in expected]
         for (_, _, value), (_, _, ref) in zip(got, expected, strict=True):
@@ -210,23 +213,18 @@ def test_builtin_dcmotor_model_too(vectorised):
                 assert _close(getattr(sample, f), getattr(ref, f), vectorised), (sc, f)
 
 
-def test_without_the_legacy_first_step_a_moving_start_differs(scenarios, singles):
-    """dm_control's first step sees ω = 0 in the back-EMF (actuator_velocity is not
-    computed by the reset's forward with the actuation disabled): plain mj_step does not."""
-    i = list(CASES).index("moving_start")
-    model, robots = robots_from_scenarios([scenarios[i]])
-    plain = run_batch(model, robots, vectorise=False, legacy_first_step=False,
-                      sample_times=(0.001,))
-    ref = _record_at(singles[i], 0.001)
-    assert plain[0].samples[0].I != ref.I
-    # the single run's first-step current rise is that of V alone, without −Ka ω: the
-    # difference is (1 − e^(−R h / L)) Ka ω / R per motor
-    setup = resolve(scenarios[i])
-    motor = setup.true_params.motors[0]
-    omega0 = singles[i][0].omega[0]
-    rise = -math.expm1(-motor.R * model.opt.timestep / motor.L)
-    expected = rise * motor.Ka * omega0 / motor.R
-    assert ref.I[0] - plain[0].samples[0].I[0] == pytest.approx(expected, rel=1e-9)
+def test_a_disturbance_acts_from_the_control_step_at_its_time(singles):
+    """With ``mj_step`` a change made at a control step acts from that step's first
+    physics step on: the record at the disturbance's time equals the undisturbed run's
+    (it is taken before), the next one differs (0.1 s after the push starts, and right
+    after it ends the robot still feels it through its velocity)."""
+    names = list(CASES)
+    plain = singles[names.index("paper_4s")]
+    for name, t in (("push", 0.1), ("payload_step", 0.2), ("friction_change", 0.15)):
+        steps = singles[names.index(name)]
+        k = next(i for i, s in enumerate(steps) if s.t >= t - 1e-12)
+        assert steps[k].q == plain[k].q and steps[k].I == plain[k].I, name
+        assert steps[k + 1].q != plain[k + 1].q or steps[k + 1].I != plain[k + 1].I, name
 
 
 def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on():
@@ -235,7 +233,8 @@ def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on()
 
     class Wild:  # asks 1e30 V, which a 1e30 V supply lets through: MuJoCo's qacc blows up
         def step(self, t, q, v, current, omega):
-            return type("R", (), {"V": (1e30, -1e30), "e": (0.0, 0.0, 0.0)})()
+            return type("R", (), {"V": (1e30, -1e30), "V_applied": (1e30, -1e30),
+                                  "e": (0.0, 0.0, 0.0)})()
 
     good = RobotSpec(setup.controller, pose=(3.0, 0.0, 0.5), duration=0.3, abort_error=10.0)
     robots = [good,
@@ -246,7 +245,7 @@ def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on()
     ok, aborted, nan, wild = result.robots
     assert ok.status == "completed" and ok.records == 301
     assert aborted.status == "diverged" and aborted.stop_time == 0.0 and aborted.records == 1
-    assert "exceeds abort_error = 0.5" in aborted.reason
+    assert "exceeds expect.abort_error = 0.5" in aborted.reason
     assert nan.status == "diverged" and nan.reason.startswith("non-finite state")
     assert wild.status == "diverged" and wild.reason.startswith("MuJoCo warning")
     assert wild.stop_time == pytest.approx(0.001) and wild.records == 1
@@ -262,9 +261,8 @@ def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on()
 
 
 def test_a_batch_refuses_what_one_model_cannot_hold():
-    with pytest.raises(ValueError, match="disturbances: not supported in a batch"):
-        robots_from_scenarios([_scenario("paper_4s", disturbances=[
-            {"kind": "payload_step", "t": 0.1, "mass": 1.0}])])
+    with pytest.raises(ValueError, match="plant: a batch runs the MuJoCo robot only"):
+        robots_from_scenarios([_scenario("paper_4s", plant="ideal")])
     with pytest.raises(ValueError, match="differ from"):
         robots_from_scenarios([_scenario("paper_4s"),
                                _scenario("paper_4s", motors={"gear": 3.0})])

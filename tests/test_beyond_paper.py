@@ -166,7 +166,7 @@ def test_bounded_law_is_the_papers_law_when_nothing_saturates():
             p = paper.step(t, tuple(q), tuple(v), tuple(cur), omega)
             assert b.corrections == b.corrections_linear
             assert b.I_star == b.I_star_nominal
-            assert b.V_nominal == b.V
+            assert b.V_applied == b.V  # the window does not act: what it sends is its ask
             np.testing.assert_allclose(b.V, p.V, rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(b.I_star_dot, p.I_star_dot, rtol=1e-9, atol=1e-9)
 
@@ -186,6 +186,7 @@ def test_bounded_law_depends_only_on_the_relative_geometry():
         a = here.step(t, tuple(q), tuple(v), tuple(cur), tuple(omega))
         b = there.step(t, tuple(q + shift), tuple(v), tuple(cur), tuple(omega))
         np.testing.assert_allclose(b.V, a.V, rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(b.V_applied, a.V_applied, rtol=1e-9, atol=1e-8)
 
 
 @pytest.fixture(scope="module")
@@ -201,20 +202,21 @@ def _branches(rec) -> tuple:
     """Which side of its kink every clamp and window of a record is on (the saturations
     of ν*, ω* are C²: their knees need no care), and the heading's wrap."""
     return (tuple(a == b for a, b in zip(rec.I_star, rec.I_star_nominal, strict=True)),
-            tuple(a == b for a, b in zip(rec.V, rec.V_nominal, strict=True)),
+            tuple(a == b for a, b in zip(rec.V_applied, rec.V, strict=True)),
             round(rec.y[0] - rec.x[0]))
 
 
 def test_bounded_lyapunov_identity_with_the_saturation_terms(bounded_12v):
     """V̇f (central difference along the true motion) = W(y, u*) − εᵀΓε − ζᵀΛζ
-    + εᵀH(I* − I*nominal) + ζᵀ(V − V_nominal), W the kinematic V̇ at u = u* built here from
-    the logged y, u*, ud and the design's P, with V1 = 2γc²(√(1 + YᵀPY/c²) − 1)."""
+    + εᵀH(I* − I*nominal) + ζᵀ(V_applied − V), W the kinematic V̇ at u = u* built here from
+    the logged y, u*, ud and the design's P, with V1 = 2γc²(√(1 + YᵀPY/c²) − 1). The
+    motion is the plant's under V_applied, what the law sends (V is its ask, (48))."""
     ctrl, plant, run = bounded_12v
     P, gam, c = np.array(ctrl.design.P), ctrl.gains.gamma, ctrl.options.lyapunov_radius
     G, Lam = np.array(ctrl.Gamma), np.diag(ctrl.Lambda)
     h, checked, clamped, saturated = 1e-6, 0, 0, 0
     for st, s in list(zip(run.steps, run.states, strict=True))[::10]:
-        sdot = plant.rhs(s, st.V)
+        sdot = plant.rhs(s, st.V_applied)
         plus = _measure(ctrl, plant, st.t + h, s + h * sdot)
         minus = _measure(ctrl, plant, st.t - h, s - h * sdot)
         if _branches(plus) != _branches(minus):
@@ -229,7 +231,7 @@ def test_bounded_lyapunov_identity_with_the_saturation_terms(bounded_12v):
         rhs = W - eps @ G @ eps - zeta @ Lam @ zeta + sum(st.saturation_power)
         assert fd == pytest.approx(rhs, rel=1e-5, abs=1e-6)
         checked += 1
-        clamped += (st.I_star != st.I_star_nominal) or (st.V_nominal != st.V)
+        clamped += (st.I_star != st.I_star_nominal) or (st.V_applied != st.V)
         saturated += st.corrections != st.corrections_linear
     assert checked >= 380  # of 401: only the few samples next to a switch are skipped
     assert clamped >= 3 and saturated >= 100  # the test does exercise the bounds
@@ -239,7 +241,7 @@ def test_bounded_istar_dot_is_the_derivative_of_the_clamped_istar(bounded_12v):
     ctrl, plant, run = bounded_12v
     h, worst = 1e-6, 0.0
     for st, s in list(zip(run.steps, run.states, strict=True))[::20]:
-        sdot = plant.rhs(s, st.V)
+        sdot = plant.rhs(s, st.V_applied)
         plus = _measure(ctrl, plant, st.t + h, s + h * sdot)
         minus = _measure(ctrl, plant, st.t - h, s - h * sdot)
         if _branches(plus) != _branches(minus):
@@ -250,15 +252,44 @@ def test_bounded_istar_dot_is_the_derivative_of_the_clamped_istar(bounded_12v):
     assert worst < 1e-6
 
 
+def _window_clamp(ctrl, steps) -> np.ndarray:
+    """The records' asks V held within the voltage window recomputed from each record's
+    current and motor speed and the law's model (fu_bounds.voltage_window): what the law
+    must send, (N, 2)."""
+    out = np.empty((len(steps), 2))
+    for k, st in enumerate(steps):
+        for i, mp in enumerate(ctrl.plant.motors):
+            lo, hi = voltage_window(ctrl.supply, ctrl.current_bound, mp.R, mp.L, mp.Ka,
+                                    st.omega[i], st.I[i], 1.0 / ctrl.context.rate)
+            out[k, i] = min(max(st.V[i], lo), hi)
+    return out
+
+
+def _check_clamp_record(ctrl, steps, supply: float) -> int:
+    """The record's voltages of the bounded law, at every step: V_applied (what reaches the
+    motors) within the supply; V_applied the ask V clamped into the window, exactly, so
+    V_applied = V wherever V is inside the window. Returns the steps where the clamp acts."""
+    V = np.array([st.V for st in steps])
+    Va = np.array([st.V_applied for st in steps])
+    assert np.max(np.abs(Va)) <= supply
+    window = _window_clamp(ctrl, steps)
+    np.testing.assert_array_equal(Va, window)
+    inside = window == V
+    np.testing.assert_array_equal(Va[inside], V[inside])
+    return int(np.sum(np.any(Va != V, axis=1)))
+
+
 def test_bounded_limits_hold_at_every_step_on_the_ideal_plant(bounded_12v):
-    """|V| ≤ 12 V asked (never clipped); |I| ≤ 8 A up to the window's one approximation, ω
+    """|V_applied| ≤ 12 V at every step, V_applied the ask V (48) clamped into the voltage
+    window, and the clamp acts in this transient (V, the ask, is not bounded: the record
+    says how far it goes); |I| ≤ 8 A up to the window's one approximation, ω
     constant over a period: |δI| ≤ (Ka/L)·max|ω̇|·Ts²/2; I* within the back-EMF headroom;
     the demanded rim speeds |v1* ± E v2*| (from the logged u* and x3) within 98 % of what
     the supply drives, 0.98·12·P/(n Ka) = 2.352 m/s."""
     ctrl, _, run = bounded_12v
     mp, r = PARAMS.motors[0], PARAMS.robot
-    V, I = run.signal("V"), run.signal("I")
-    assert np.array_equal(V, run.signal("V_applied")) and np.max(np.abs(V)) <= 12.0
+    I = run.signal("I")
+    assert _check_clamp_record(ctrl, run.steps, 12.0) > 0
     omega = run.signal("omega")
     slack = mp.Ka / mp.L * np.max(np.abs(np.diff(omega, axis=0))) / TS * TS**2 / 2
     assert np.max(np.abs(I)) <= 8.0 + slack
@@ -326,8 +357,9 @@ def test_bounded_guarantees_hold_at_random_states(name, t, pose, v, current, ome
     cur = (current[0] * scale, current[1] * scale)
     om = (omega[0] * w_emf, omega[1] * w_emf)
     rec = ctrl.step(t, pose, v, cur, om)
-    assert all(math.isfinite(x) for x in (*rec.V, *rec.I_star, *rec.I_star_dot))
-    assert max(abs(x) for x in rec.V) <= supply
+    assert all(math.isfinite(x) for x in (*rec.V, *rec.V_applied, *rec.I_star,
+                                          *rec.I_star_dot))
+    assert max(abs(x) for x in rec.V_applied) <= supply
     a = math.exp(-R * TS / L)
     k = R / (1.0 - a)
     eps = np.finfo(float).eps
@@ -344,10 +376,11 @@ def test_bounded_guarantees_hold_at_random_states(name, t, pose, v, current, ome
                     and Ka * om[i] + k * (limit - a * cur[i]) >= -supply)
         event("window feasible" if feasible else "window degenerate")
         if feasible and math.isfinite(limit):
-            event("V in the window's interior" if rec.V[i] == rec.V_nominal[i]
+            event("V in the window's interior" if rec.V_applied[i] == rec.V[i]
                   else "V on the window's edge")
-            nxt = a * cur[i] + (1.0 - a) * (rec.V[i] - Ka * om[i]) / R
-            tol = 8 * eps * (abs(a * cur[i]) + (1 - a) * (abs(rec.V[i]) + abs(Ka * om[i])) / R
+            Va = rec.V_applied[i]
+            nxt = a * cur[i] + (1.0 - a) * (Va - Ka * om[i]) / R
+            tol = 8 * eps * (abs(a * cur[i]) + (1 - a) * (abs(Va) + abs(Ka * om[i])) / R
                              + scale)
             assert abs(nxt) <= limit + tol
     nu, om_star = rec.corrections
@@ -373,8 +406,11 @@ def test_bounded_refuses_a_reference_the_supply_cannot_drive():
 
 
 def test_bounded_12v_mujoco_stays_within_the_supply_and_converges():
-    """Targets: |V| ≤ 12 V every step, |e| < 1e-2 after 15 s; the paper's law on the same
-    scenario is 4.8-6.9 m off after 15 s (measured). |I| ≤ 8 A up to the window's one
+    """Targets: |V| ≤ 12 V applied every step, |e| < 1e-2 after 15 s; the paper's law on the
+    same scenario is 4.8-6.9 m off after 15 s (measured). What is applied is the law's ask
+    clamped into its voltage window at every step, and the clamp acts at least once here
+    (its ask is recorded before it: tools/bounded_clamp.py measures how often and how far).
+    |I| ≤ 8 A up to the window's one
     approximation, as on the ideal plant: (Ka/L)·max|ω̇|·Ts²/2 with ω̇ from MuJoCo's motor
     speeds. After 8 s, what is left is the contact creep's floor: the run equals the same
     scenario on the creep model (tests/creep_floor.py: the ideal plant with the contact's
@@ -386,9 +422,7 @@ def test_bounded_12v_mujoco_stays_within_the_supply_and_converges():
     setup = resolve(scenario, "bounded_12v.yaml")
     steps: list = []
     run_closed_loop(setup, steps.append)
-    V = np.array([s.V for s in steps])
-    assert np.array_equal(V, np.array([s.V_applied for s in steps]))
-    assert np.max(np.abs(V)) <= 12.0
+    assert _check_clamp_record(setup.controller, steps, 12.0) >= 1
     mp = setup.controller_params.motors[0]
     omega = np.array([s.omega for s in steps])
     slack = mp.Ka / mp.L * np.max(np.abs(np.diff(omega, axis=0))) / TS * TS**2 / 2
@@ -450,7 +484,7 @@ def test_bounded_matches_fu2018_on_mujoco_when_nothing_saturates():
     bounded: list = []
     run_closed_loop(setup, bounded.append)
     assert all(s.I_star == s.I_star_nominal for s in bounded)
-    assert all(s.V_nominal == s.V for s in bounded)
+    assert all(s.V_applied == s.V for s in bounded)  # the window never acts
     assert all(s.corrections == s.corrections_linear for s in bounded)
     model, accuracy = creep_model_run(setup)
     _, floor, gap = floor_gap(bounded, model, 8.0)
@@ -459,10 +493,14 @@ def test_bounded_matches_fu2018_on_mujoco_when_nothing_saturates():
 
 def test_large_initial_error_converges_where_the_paper_does_not():
     """7.1 m and π/2 off a circle about (4, −1), 48 V, 10 A: the bounded law is within
-    1.81e-3 m after 15 s (measured) with |I| ≤ 10 A; fu2018 is 4.3-6.1 m off over the last
-    5 s (measured) and draws 67 A."""
+    1.81e-3 m after 15 s (measured) with |I| ≤ 10 A, applying its ask clamped into its
+    voltage window at every step; fu2018 is 4.3-6.1 m off over the last 5 s (measured) and
+    draws 67 A."""
     scenario = _shipped("large_initial_error")
-    steps = _run(scenario)
+    setup = resolve(scenario, "large_initial_error.yaml")
+    steps: list = []
+    run_closed_loop(setup, steps.append)
+    _check_clamp_record(setup.controller, steps, 48.0)
     assert _max_e(steps, 15.0) < 1e-2
     assert np.max(np.abs([s.I for s in steps])) <= 10.0 + 0.01
     paper = _run(scenario, "fu2018")

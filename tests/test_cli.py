@@ -4,6 +4,7 @@ a diverging run stopped with its files kept, list/validate/schema."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -200,7 +201,9 @@ def test_summary_is_strict_json_with_null_for_what_was_not_reached(tmp_path):
     summary = _strict_json((out / "summary.json").read_text())
     assert summary["metrics"]["settling_1e3"] is None
     assert 3.0 < summary["metrics"]["settling_1e2"] < 4.0
-    assert "settling time to 1e-3      not reached" in res.stdout
+    assert re.search(r"^  settling time to 1e-3 +not reached$", res.stdout, re.M), res.stdout
+    assert re.search(r"^  max of max_i \|e_i\|, t >= 8 s +\d\.\d{3}e-\d\d m or rad$",
+                     res.stdout, re.M), res.stdout
     assert summary["controller"]["kind"] == "fu2018"
 
 
@@ -216,7 +219,10 @@ def test_controllers_lists_the_registry():
 
 def test_compare_runs_each_law_and_tabulates_what_each_run_logged(tmp_path):
     """compare.json's numbers against an independent computation from each law's own log:
-    max_i |e_i| over t >= the expect time, peak |V| asked, the energy's order."""
+    max_e and rms_e (max and RMS of max_i |e_i| over t >= the expect time; the RMS to
+    its summation order, n·2⁻⁵³ ≈ 4.4e-13 relative for n = 4001 records, bound 1e-12),
+    peak |V| asked and applied, clipped_s, and each law's summary.json, the same numbers
+    under the same names."""
     data = _paper(duration=4.0, expect={"max_error": [{"after": 3.0, "max": 1.0}]})
     out = tmp_path / "cmp"
     res = nh_mj("compare", str(_write(tmp_path, data)), "--controllers",
@@ -228,10 +234,16 @@ def test_compare_runs_each_law_and_tabulates_what_each_run_logged(tmp_path):
         steps = read_steps(out / row["kind"] / "run.mcap")
         assert type(steps[0]).__name__.startswith("Fu")
         tail = [max(map(abs, s.e)) for s in steps if s.t >= 3.0]
-        assert row["status"] == "completed"
+        assert row["status"] == "completed" and doc["expect_time_s"] == 3.0
         assert row["max_e"] == max(tail)
+        assert row["rms_e"] == pytest.approx((sum(x * x for x in tail) / len(tail)) ** 0.5,
+                                             rel=1e-12)
         assert row["peak_V_asked"] == max(max(map(abs, s.V)) for s in steps)
+        assert row["peak_V_applied"] == max(max(map(abs, s.V_applied)) for s in steps)
         assert row["clipped_s"] == 0.0  # 48 V: nothing clips on the paper's scenario
+        summary = _strict_json((out / row["kind"] / "summary.json").read_text())
+        assert summary["metrics"] == {k: v for k, v in row.items()
+                                      if k not in ("kind", "status", "message")}
     for name in ("compare.md", "compare_errors.png", "compare_paths.png",
                  "compare_voltages.png"):
         assert (out / name).stat().st_size > 0

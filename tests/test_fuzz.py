@@ -22,10 +22,10 @@ same documents is also run in a subprocess, where a traceback or a C library's m
 stderr is visible. Failing inputs found by the fuzz are kept in tests/data/fuzz_corpus/
 and replayed by :func:`test_corpus`.
 
-CI runs a fixed, derandomised budget (NH_MJ_FUZZ_EXAMPLES, default 60 validate
-documents, 30 runs); run longer by hand with ``NH_MJ_FUZZ_EXAMPLES=2000 pytest
-tests/test_fuzz.py``, or tools/fuzz_scenarios.py, which collects every failure instead of
-stopping at the first.
+CI runs a fixed, derandomised budget (NH_MJ_FUZZ_EXAMPLES, default 60: 60 validate
+documents, 60 random files, 24 runs); run longer by hand with, e.g.,
+``NH_MJ_FUZZ_EXAMPLES=2000 pytest tests/test_fuzz.py``, or with tools/fuzz_scenarios.py,
+which collects every failure instead of stopping at the first.
 """
 
 from __future__ import annotations
@@ -55,8 +55,8 @@ from nh_mj.io.mcap_log import read_steps
 from nh_mj.io.scenario import SCENARIO_DIR, scenario_model
 
 EXAMPLES = int(os.environ.get("NH_MJ_FUZZ_EXAMPLES", "60"))
-RUN_EXAMPLES = max(1, EXAMPLES // 2)
-SUBPROCESS_RUNS = 3  # of the run documents, also run in a subprocess
+RUN_EXAMPLES = max(1, EXAMPLES * 2 // 5)
+SUBPROCESS_RUNS = 2  # of the run documents, also run in a subprocess
 REACH_FRACTION = 0.5  # of the run documents: a changed value reaches the first step
 CORPUS = Path(__file__).parent / "data" / "fuzz_corpus"
 

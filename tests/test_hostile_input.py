@@ -58,8 +58,7 @@ HOSTILE = {
     "a centre off the workspace": (_paper(**{"reference.center": [1e300, 0.0]}),
                                    "reference.center[0]: must be <= 10000, got 1e+300"),
     "subnormal gain": (_paper(**{"motors.R": 1e-310}),
-                       "motors.R: must be at least 2.225e-308 (below it 1/x overflows), "
-                       "got 1e-310"),
+                       "motors.R: must be >= 1e-12, got 1e-310"),
 }
 
 
@@ -119,19 +118,18 @@ def test_node_cap_counts_each_alias_at_its_anchors_expanded_size(tmp_path):
         yaml_read.read_yaml(path, "scenario", _Refused)
 
 
-def test_a_sweep_over_a_scenario_with_a_disturbance_is_one_line(tmp_path):
-    """Disturbances do not run in a batch yet: refused before any chunk runs."""
+def test_a_sweep_of_the_ideal_plant_is_one_line(tmp_path):
+    """A batch steps the MuJoCo robot: refused before any chunk runs."""
     sweep = {"description": "d", "base": "fu2018_circle",
-             "set": {"duration": 1.0, "render.enabled": False,
-                     "disturbances": [{"kind": "payload_step", "t": 0.5, "mass": 1.0}]},
+             "set": {"duration": 1.0, "render.enabled": False, "plant": "ideal"},
              "axes": [{"key": "initial_state.pose[0]", "values": [2.0, 3.0]}]}
     path = tmp_path / "sweep.yaml"
     path.write_text(yaml.safe_dump(sweep))
     res = _cli("sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1")
     assert res.returncode == 2, res.stderr
     line, = res.stderr.strip().splitlines()
-    assert line.startswith(f"nh-mj: error: {path}: base.disturbances: not supported in a "
-                           "batch yet"), line
+    assert line.startswith(f"nh-mj: error: {path}: base.plant: a batch runs the MuJoCo "
+                           "robot only"), line
 
 
 def test_no_plugins_refuses_a_file_that_names_plugins_and_validate_says_what_they_do(tmp_path):

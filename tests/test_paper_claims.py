@@ -148,9 +148,10 @@ def test_beyond_the_paper_rows_are_the_direct_numbers(quick):
     against the scenario file run straight through load_scenario → resolve → run, its
     ``expect:`` bounds read from the YAML and judged here with numpy (not by checks_of,
     which the tool calls). Expected verdicts: the error bounds (after 8 s and 15 s) are
-    not measurable in a 3 s run; the voltage bound (12 V) is met by fu2018_bounded, whose
-    window keeps |V| ≤ supply by construction, and not by fu2018, which from this initial
-    state asks more than 12 V at once (its first step's |V| alone is above 12 V)."""
+    not measurable in a 3 s run; the current bound (8 A, plus the window's 0.01 A) is met by
+    fu2018_bounded, whose current command and voltage window keep |I| within the limit, and
+    not by fu2018, which knows no current limit (and asks more than the 12 V supply at its
+    first step)."""
     cfg = S.QUICK
     name = cfg.e_scenarios[0]
     path = S.SCENARIOS / f"{name}.yaml"
@@ -176,9 +177,12 @@ def test_beyond_the_paper_rows_are_the_direct_numbers(quick):
                  float(e[t >= b["after"]].max()) if t[-1] >= b["after"] else None,
                  False if t[-1] < b["after"] else bool(e[t >= b["after"]].max() <= b["max"]))
                 for b in expect["max_error"]]
-        limit = expect["max_voltage"]
-        peak = float(V)
-        want.append(("peak |V| asked by the law", limit, peak, peak <= limit))
+        if "max_voltage" in expect:
+            limit, peak = expect["max_voltage"], float(V)
+            want.append(("peak |V| asked by the law", limit, peak, peak <= limit))
+        limit = expect["max_current"]
+        peak = float(np.abs(np.array([s.I for s in steps])).max())
+        want.append(("peak |I|", limit, peak, peak <= limit))
         assert [tuple(c) for c in out.info["checks"]] == want
         row = next(r for r in rows if r[1] == f"`{kind}`")
         assert row[header.index("peak \\|V\\| asked / applied (V)")].startswith(S.g(float(V)))

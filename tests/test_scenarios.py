@@ -27,7 +27,7 @@ def test_shipped_scenario_meets_its_expect_bounds(name, record_property):
     assert scenario.expect.max_error, f"{name} states no error bound"
     steps = _run(scenario)
     assert steps[-1].t == pytest.approx(scenario.duration)
-    for check in checks_of(scenario, steps, None):
+    for check in checks_of(scenario, steps):
         record_property(check.name, check.value)
         assert check.passed, f"{name}: {check.name} = {check.value:.3e} > {check.bound:.3e}"
 

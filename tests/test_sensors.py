@@ -51,8 +51,13 @@ def _raw(env) -> dict:
 def _wheel_contacts(env) -> list:
     """(contact point − wheel centre distance r_i, slip s_i of the wheel's material point
     at the contact along the horizontal forward direction ẑ × axle) of wheels 1, 2, from
-    MuJoCo's contacts and its own kinematics."""
-    m, d = env.physics.model.ptr, env.physics.data.ptr
+    MuJoCo's contacts and its own kinematics, at the state after the last step (``mj_step``
+    leaves the derived quantities at the step's start: they are computed here on a copy,
+    so that the run is untouched)."""
+    m = env.physics.model.ptr
+    d = mujoco.MjData(m)
+    mujoco.mj_copyData(d, m, env.physics.data.ptr)
+    mujoco.mj_forward(m, d)
     out = []
     axle, _, _ = rm.chassis_axes(np.array(env.physics.named.data.qpos["root"][3:7]))
     forward = np.array([-axle[1], axle[0], 0.0]) / math.hypot(axle[0], axle[1])

@@ -24,6 +24,7 @@ import yaml
 from sweep_gate import GatePlugin, blocked, preload_env, wait_for
 
 import nh_mj
+from nh_mj.core.metric_set import METRIC_NAMES, METRICS
 from nh_mj.io.sweep_spec import parse_sweep
 from nh_mj.run.run import run_scenario
 from nh_mj.sweeps import cluster
@@ -38,8 +39,6 @@ SMALL = {
              {"key": "initial_state.pose[1]", "linspace": [-1.0, 1.0, 3]}],
     "chunk": 4,
 }
-RESULT_COLUMNS = ["run", "max_e", "rms_e_position", "rms_e_heading", "peak_V_asked",
-                  "peak_I", "energy_J", "clipped_s", "settling_1e2"]
 
 
 def _cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
@@ -134,29 +133,106 @@ def _judged(summary: dict) -> tuple[bool, float | None]:
             bounds[0]["value"])
 
 
-def test_exact_sweep_runs_are_their_single_runs_bit_for_bit(tmp_path):
-    """exact: true evaluates each law as nh-mj run does: the trajectories are the single
-    runs' bit for bit, the saturated transients included, so peaks and settling times are
-    equal exactly; the energy is a sum the sweep takes online and the run by numpy's
-    pairwise summation: equal to n·2⁻⁵³ ≈ 3.3e-13 relative (n = 3000 terms), bound 1e-12.
-    The status, the converged verdict and max |e| after the expect time (a max over the
-    same records, free of summation order) are equal exactly, on a sample holding both
-    verdicts (run 4 converged; 0 and 8 did not)."""
+AGREE = {  # four runs of SMALL's robot (zip): one of each outcome, one clipped
+    "initial_state.pose[0]": [2.0, 3.0, 3.0, 4.0],
+    "initial_state.pose[1]": [1.0, 1.0, 0.0, 0.0],
+    "motors.supply": [48.0, 48.0, 12.0, 48.0],
+    "expect.max_error": [[{"after": 2.5, "max": 0.05}], [{"after": 2.5, "max": 0.05}],
+                         [{"after": 2.0, "max": 0.05}], []],
+}
+U = 2.0 ** -53  # the unit roundoff of float64
+
+
+def _agree(name: str, got: float | None, want: float | None, summary: dict) -> bool:
+    """Whether the sweep's and the single run's values of metric ``name`` are equal as
+    its declaration's ``rounding`` says they must be (see the test)."""
+    if got is None or want is None:
+        return got is None and want is None
+    if BY_ROUNDING[name] == "exact":
+        return got == want
+    n = summary["steps"]
+    m = summary["metrics"]
+    if name.startswith("rms_e"):
+        bound = (n + 3) * U * max(abs(got), abs(want))
+    elif name == "energy_J":  # Σ|terms| <= 2 · peak |V| applied · peak |I| · t_end
+        bound = 2 * n * U * 2 * m["peak_V_applied"] * m["peak_I"] * summary["sim_time"]
+    else:  # clipped_s: terms >= 0
+        bound = 2 * n * U * max(abs(got), abs(want))
+    return abs(got - want) <= bound
+
+
+BY_ROUNDING = {m.name: m.rounding for m in METRICS}
+
+
+def test_a_sweep_row_is_nh_mj_run_of_its_expanded_scenario(tmp_path):
+    """Every metric column of an exact sweep's row against ``nh-mj run`` of the row's
+    ``--expand``ed scenario (its summary.json, the same names), for one run of each
+    outcome: converged (run 0), diverged (run 1: |e| reaches abort_error = 5 m at
+    t = 1.77 s, before its window: its errors are null in both), supply-clipped (run 2:
+    a 12 V supply, clipped from the start, never catching up) and not judged (run 3: no
+    bound, errors over the second half).
+
+    exact: true makes the records the single runs' bit for bit, so each metric is equal
+    as its declaration's ``rounding`` says. "exact" (max_e, the settling times, the
+    peaks: a max over, or a time of, the same records): equal. "sum": the same n terms
+    added in another order (online in time order, offline by numpy's pairwise sum). With
+    u = 2⁻⁵³, a float64 sum of n terms in any order is within (n − 1)·u·Σ|x_i| of the
+    exact sum (first order), so two orders differ by at most 2n·u·Σ|x_i|:
+    clipped_s (terms ≥ 0, Σ|x_i| = the value): 2n·u relative; energy_J (signed terms
+    V_j·(I_k + I_{k+1})/2·Δt): 2n·u·Σ|x_i| with Σ|x_i| ≤ 2·peak_V_applied·peak_I·t_end;
+    the RMS values sqrt(S/m) (S a sum of m ≤ n squares): the root halves S's 2n·u, the
+    division and the root round once each on either side (1.5u): (n + 3)·u relative.
+    n is the run's record count (3001 here: 3.3e-13 relative)."""
     doc = copy.deepcopy(SMALL)
-    doc["exact"] = True
+    doc.update(exact=True, combine="zip",
+               axes=[{"key": k, "values": v} for k, v in AGREE.items()])
+    doc["set"].update({"expect.abort_error": 5.0, "outputs.plots": False})
     path = _write(tmp_path, doc)
-    table = run_sweep(parse_sweep(doc, "exact.yaml"), tmp_path / "out", workers=1)
-    assert list(table["converged"].iloc[[0, 4, 8]]) == [False, True, False]
-    for i in (0, 4, 8):
+    table = run_sweep(parse_sweep(doc, "agree.yaml"), tmp_path / "out", workers=1)
+    assert list(table["status"]) == ["completed", "diverged", "completed", "completed"]
+    assert table["converged"].tolist() == [True, False, False, pd.NA]
+    assert table.iloc[2]["clipped_s"] > 1.0  # 12 V: clipped most of the run
+    assert pd.isna(table.iloc[1]["max_e"]) and pd.isna(table.iloc[1]["rms_e"])
+    for i, row in table.iterrows():
         summary = _single_run_summary(tmp_path, path, i)
-        row = table.iloc[i]
-        assert (row["status"], row["converged"]) == (summary["status"], _judged(summary)[0])
-        assert row["max_e"] == _judged(summary)[1]
-        assert summary["metrics"]["peak_V"] == row["peak_V_applied"]
-        assert summary["metrics"]["peak_I"] == row["peak_I"]
-        assert summary["electrical_energy_J"] == pytest.approx(row["energy_J"], rel=1e-12)
-        assert summary["metrics"]["settling_1e2"] == (None if pd.isna(row["settling_1e2"])
-                                                      else row["settling_1e2"])
+        assert list(summary["metrics"]) == list(METRIC_NAMES)
+        assert (row["status"], row["controller"]) == (summary["status"],
+                                                      summary["controller"]["kind"])
+        if row["status"] == "diverged":
+            assert row["stop_time"] == summary["sim_time"]
+        for name in METRIC_NAMES:
+            got = None if pd.isna(row[name]) else float(row[name])
+            want = summary["metrics"][name]
+            assert _agree(name, got, want, summary), (i, name, got, want)
+        bounds = [c for c in summary["checks"] if c["name"].startswith("max |e|")]
+        if bounds:
+            assert row["converged"] == (summary["status"] == "completed"
+                                        and all(c["passed"] for c in bounds))
+        else:
+            assert pd.isna(row["converged"])
+
+
+def test_a_sweep_with_disturbances_is_nh_mj_run_of_its_expanded_scenarios(tmp_path):
+    """Disturbances run in a sweep: a payload step, a friction change and a push (one per
+    run, swept as the ``disturbances`` key) act in the batch as in ``nh-mj run`` (both
+    through the closed-loop kernel), so every metric of an exact sweep's row equals the
+    single run's as its declaration's rounding allows (the previous test derives it), and
+    each disturbance changes the run (its max |e| differs from the undisturbed one's)."""
+    events = [[], [{"kind": "payload_step", "t": 1.0, "mass": 3.0, "offset": [0.0, 0.1, 0.0]}],
+              [{"kind": "friction_change", "t": 0.5, "friction": 0.2}],
+              [{"kind": "push", "t": 1.0, "force": [30.0, -20.0], "duration": 0.2}]]
+    doc = copy.deepcopy(SMALL)
+    doc.update(exact=True, axes=[{"key": "disturbances", "values": events}])
+    doc["set"].update({"outputs.plots": False, "initial_state.pose": [2.0, 0.0, 0.0]})
+    path = _write(tmp_path, doc)
+    table = run_sweep(parse_sweep(doc, "events.yaml"), tmp_path / "out", workers=1)
+    assert list(table["status"]) == ["completed"] * 4
+    assert len(set(table["max_e"])) == 4  # each disturbance moved its run
+    for i, row in table.iterrows():
+        summary = _single_run_summary(tmp_path, path, i)
+        for name in METRIC_NAMES:
+            got = None if pd.isna(row[name]) else float(row[name])
+            assert _agree(name, got, summary["metrics"][name], summary), (i, name)
 
 
 def test_vectorised_sweep_runs_match_their_single_runs_to_1e9(tmp_path, serial):
@@ -176,11 +252,10 @@ def test_vectorised_sweep_runs_match_their_single_runs_to_1e9(tmp_path, serial):
         row = serial.iloc[i]
         assert (row["status"], row["converged"]) == (summary["status"], _judged(summary)[0])
         assert row["max_e"] == pytest.approx(_judged(summary)[1], rel=1e-9)
-        assert summary["metrics"]["peak_V"] == pytest.approx(row["peak_V_applied"],
-                                                             rel=1e-9)
-        assert summary["metrics"]["peak_I"] == pytest.approx(row["peak_I"], rel=1e-9)
-        assert summary["electrical_energy_J"] == pytest.approx(row["energy_J"], rel=1e-9)
-        assert summary["metrics"]["max_e_tail"] is not None
+        assert row["max_e"] == pytest.approx(summary["metrics"]["max_e"], rel=1e-9)
+        for name in ("rms_e", "rms_e_x", "rms_e_y", "rms_e_theta", "peak_V_asked",
+                     "peak_V_applied", "peak_I", "energy_J"):
+            assert summary["metrics"][name] == pytest.approx(row[name], rel=1e-9), name
 
 
 BOUND = [{"after": 2.5, "max": 0.05}]
@@ -235,13 +310,15 @@ def test_converged_status_and_errors_are_their_single_runs(tmp_path):
         after = min((b["after"] for b in VERDICTS["expect.max_error"][i]), default=1.5)
         tail = e[t >= after]
         if len(tail) == 0:
-            assert pd.isna(row["max_e"]) and pd.isna(row["rms_e_position"])
-            assert pd.isna(row["rms_e_heading"])
+            assert all(pd.isna(row[n]) for n in ("max_e", "rms_e", "rms_e_x", "rms_e_y",
+                                                  "rms_e_theta"))
         else:
             rms = np.sqrt(np.mean(tail * tail, axis=0))
+            mag = np.abs(tail).max(axis=1)
             assert row["max_e"] == np.abs(tail).max()
-            assert row["rms_e_position"] == pytest.approx(math.hypot(*rms[:2]), rel=1e-12)
-            assert row["rms_e_heading"] == pytest.approx(rms[2], rel=1e-12)
+            assert row["rms_e"] == pytest.approx(math.sqrt(np.mean(mag * mag)), rel=1e-12)
+            for n, value in zip(("rms_e_x", "rms_e_y", "rms_e_theta"), rms, strict=True):
+                assert row[n] == pytest.approx(value, rel=1e-12)
         bounds = scenario.expect.max_error
         if not bounds:
             assert pd.isna(row["converged"])

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import importlib.util
 import json
 import os
@@ -48,6 +49,10 @@ class Hang(Exception):
     pass
 
 
+class Done(Exception):
+    """Enough distinct documents: stops hypothesis (raised again on its replay)."""
+
+
 def _alarm(_signum, _frame):
     raise Hang("no answer within the --timeout")
 
@@ -72,7 +77,7 @@ def main() -> int:
     args = ap.parse_args()
 
     fuzz = _fuzz_module()
-    from hypothesis import HealthCheck, Phase, assume, given, seed, settings
+    from hypothesis import HealthCheck, Phase, given, seed, settings
 
     out = args.out / args.command
     failures = out / "failures"
@@ -84,18 +89,21 @@ def main() -> int:
     refusals: collections.Counter = collections.Counter()  # exit 2: which key, roughly
     examples: dict[str, str] = {}  # and the first message of each
     seen: set[str] = set()
-    stats = {"examples": 0, "reached_changed": 0, "valid": 0, "failures": 0}
+    stats = {"examples": 0, "reached_changed": 0, "valid": 0, "failures": 0, "repeats": 0}
     start = time.perf_counter()
     signal.signal(signal.SIGALRM, _alarm)
 
     def one(doc) -> None:
+        if stats["examples"] >= args.examples:
+            raise Done
         folder = work / f"{stats['examples']:05d}"
         folder.mkdir(exist_ok=True)
         path = fuzz.write_doc(folder / "fuzz.yaml", doc)
         text = path.read_text()
-        if text in seen:  # hypothesis repeats some documents: draw another
+        if text in seen:  # hypothesis repeats some documents: not counted, draw another
             shutil.rmtree(folder)
-            assume(False)
+            stats["repeats"] += 1
+            return
         seen.add(text)
         n = stats["examples"]
         stats["examples"] += 1
@@ -142,12 +150,13 @@ def main() -> int:
         return summary
 
     test = given(doc=fuzz.documents(run=args.command == "run"))(one)
-    test = settings(max_examples=args.examples, deadline=None, database=None,
+    test = settings(max_examples=10 * args.examples, deadline=None, database=None,
                     derandomize=args.seed is None, phases=[Phase.generate],
                     suppress_health_check=list(HealthCheck))(test)
     if args.seed is not None:
         test = seed(args.seed)(test)
-    test()
+    with contextlib.suppress(Done):
+        test()
     print(json.dumps(write_summary(), indent=2))
     shutil.rmtree(work, ignore_errors=True)
     return 1 if stats["failures"] else 0

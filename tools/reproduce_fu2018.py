@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 
 from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.fu2018 import FuController
-from nh_mj.core.metrics import tracking_metrics
+from nh_mj.core.metric_set import Records, offline_values, summary_rows
 from nh_mj.core.params import PlantParams
 from nh_mj.core.plant import IdealPlant, initial_state, simulate
 from nh_mj.core.reference import Ellipse, make_reference
@@ -41,8 +41,10 @@ def main() -> None:
     run = simulate(IdealPlant(params), ctrl, initial_state((3.0, 0.0, 0.5)), args.duration,
                    control_rate=None if args.continuous else args.rate)
     t, e, q, qd = run.t, run.signal("e"), run.signal("q"), run.signal("qd")
-    metrics = tracking_metrics(t, e, run.signal("V"), run.signal("I"))
-    for name, value in metrics.rows():
+    after = args.duration / 2.0  # the expect time of a scenario without expect: bounds
+    records = Records(t, e, run.signal("V"), run.signal("V_applied"), run.signal("I"),
+                      "completed", after)
+    for name, value in summary_rows(offline_values(records), "completed", after):
         print(f"{name:<34} {value}")
 
     args.out.mkdir(parents=True, exist_ok=True)

@@ -55,7 +55,7 @@ from nh_mj.core.reference import Reference  # noqa: E402
 from nh_mj.core.signals import signal_array  # noqa: E402
 from nh_mj.io.scenario import ScenarioError, parse_scenario  # noqa: E402
 from nh_mj.run.compare import expect_time, row_of  # noqa: E402
-from nh_mj.run.evaluate import checks_of, run_metrics  # noqa: E402
+from nh_mj.run.evaluate import checks_of  # noqa: E402
 from nh_mj.run.loop import run_closed_loop  # noqa: E402
 from nh_mj.run.resolve import resolve  # noqa: E402
 
@@ -212,7 +212,7 @@ def run_job(job: Job) -> Outcome:
     except ScenarioError as exc:
         problem = f"{exc.path}: {exc.problem}" if exc.path else exc.problem
         return Outcome(job.key, job.kind, "refused", problem,
-                       dataclasses.asdict(row_of(job.kind, "refused", problem, [], job.after)),
+                       row_of(job.kind, "refused", problem, [], job.after).as_dict(),
                        info, wall_s=time.perf_counter() - start,
                        cpu_s=time.process_time() - cpu)
     motor = setup.true_params.motors[0]
@@ -238,10 +238,9 @@ def run_job(job: Job) -> Outcome:
         if job.probes and status == "completed":
             info["probes"] = _probes(steps, setup)
     if job.checks:
-        metrics = run_metrics(steps)[0] if len(steps) >= 2 else None
         info["checks"] = [(c.name, c.bound, c.value, c.passed)
-                          for c in checks_of(scenario, steps, metrics)] if steps else []
-    return Outcome(job.key, job.kind, status, message, dataclasses.asdict(row), info,
+                          for c in checks_of(scenario, steps)] if steps else []
+    return Outcome(job.key, job.kind, status, message, row.as_dict(), info,
                    time.perf_counter() - start, time.process_time() - cpu)
 
 
@@ -897,9 +896,10 @@ def markdown(study: Study) -> str:
     add("Each run is a scenario document made from `scenarios/fu2018_circle.yaml` (or "
         "`scenarios/ellipse.yaml`) with the study's overrides, run as "
         "`parse_scenario` → `resolve(…, kind=…)` → `run_closed_loop` → `row_of` "
-        "(nh_mj.run.compare: RMS and max of max_i |e_i| after the transient, settling "
-        "times, peak |V| asked, peak |I|). A law that `resolve` refuses is reported with "
-        "its reason, a run that diverges with where. The ideal model (the paper's "
+        "(the metrics of docs/metrics.md: `rms_e` and `max_e`, RMS and max of max_i |e_i| "
+        "after the transient, the settling times, `peak_V_asked`, `peak_I`). A law that "
+        "`resolve` refuses is reported with its reason, a run that diverges with where. "
+        "The ideal model (the paper's "
         "(50)–(52), scipy DOP853 at rtol 1e-10 between control instants) is used where "
         "MuJoCo adds nothing but its millimetre contact creep, which would hide the "
         "differences studied; section IV and (d) run on both. (e) runs the scenario files "

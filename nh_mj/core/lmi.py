@@ -279,7 +279,11 @@ def _solve_23(sys: ErrorDynamics, alpha: float, eps: float, solver: str,
         constraints += [W >> mu * np.eye(m), mu >= SCALED_W_FLOOR]
     problem = cp.Problem(cp.Minimize(objective), constraints)
     try:
-        problem.solve(solver=solver)
+        # "solution may be inaccurate" is not the user's to read: every solution is
+        # certified below by (22) itself, and refused where it fails
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=solver)
     except cp.error.SolverError:  # e.g. Clarabel failing right at α_max
         return _Solution(status="solver_error", formulation=formulation)
     if problem.status not in _OK_STATUSES or W.value is None:

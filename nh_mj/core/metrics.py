@@ -1,4 +1,7 @@
-"""Summary metrics of a tracking run, from sampled signals (pure numpy)."""
+"""The arithmetic of a run's metrics, from sampled signals (pure numpy).
+
+What a run reports (summary.json, compare.json, results.parquet) is declared once in
+:mod:`nh_mj.core.metric_set`, whose offline forms call these functions."""
 
 from __future__ import annotations
 
@@ -24,8 +27,10 @@ def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> float | N
 
 @dataclass(frozen=True)
 class TrackingMetrics:
-    """The numbers of a run's summary table. Errors e = q − qd in (m, m, rad); settling
-    times in s, None when not reached."""
+    """Per-component statistics of a whole record: errors e = q − qd in (m, m, rad),
+    settling times in s (None when not reached), peak |V| of the voltages given and
+    peak |I|. A reference for the accumulators' tests, not an output: the metrics a run
+    reports are :data:`nh_mj.core.metric_set.METRICS`."""
 
     duration: float
     rms_e: tuple[float, float, float]
@@ -36,22 +41,6 @@ class TrackingMetrics:
     settling_1e3: float | None
     peak_V: float
     peak_I: float
-
-    def rows(self) -> list[tuple[str, str]]:
-        def vec(v: tuple[float, ...]) -> str:
-            return "  ".join(f"{x:.3e}" for x in v)
-
-        return [("RMS |e| (x, y, θ)", vec(self.rms_e)),
-                ("max |e| (x, y, θ)", vec(self.max_e)),
-                (f"max |e| over the last {self.tail:g} s", vec(self.max_e_tail)),
-                ("settling time to 1e-2", _seconds(self.settling_1e2)),
-                ("settling time to 1e-3", _seconds(self.settling_1e3)),
-                ("peak |V|", f"{self.peak_V:.3f} V"),
-                ("peak |I|", f"{self.peak_I:.3f} A")]
-
-
-def _seconds(value: float | None) -> str:
-    return "not reached" if value is None else f"{value:.3f} s"
 
 
 def tracking_metrics(t: np.ndarray, e: np.ndarray, V: np.ndarray, current: np.ndarray,
@@ -81,18 +70,10 @@ def electrical_energy(t: np.ndarray, V_applied: np.ndarray, current: np.ndarray)
     return float(np.sum(held * np.diff(t)))
 
 
-def error_after(t: np.ndarray, e: np.ndarray, after: float) -> tuple[float, float] | None:
-    """(RMS, max) of max_i |e_i| over the samples with t ≥ ``after``; None if none."""
-    sel = t >= after
-    if not sel.any():
-        return None
-    mag = np.max(np.abs(e[sel]), axis=1)
-    return float(np.sqrt(np.mean(mag * mag))), float(np.max(mag))
-
-
 def clipped_time(t: np.ndarray, V: np.ndarray, V_applied: np.ndarray) -> float:
-    """Time (s) during which the supply clipped the law: the control intervals whose held
-    voltage differs from what the law asked (zero-order hold, as the plant sees it)."""
+    """Time (s) during which what reached the motors was not the law's ask (the supply's
+    clip, or the law's own bound): the control intervals whose held voltage differs from
+    what the law asked (zero-order hold, as the plant sees it)."""
     if len(t) < 2:
         return 0.0
     clipped = np.any(V[:-1] != V_applied[:-1], axis=1)

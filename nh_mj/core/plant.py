@@ -8,7 +8,9 @@ State s = (x, y, θ, v1, v2, I1, I2) in m, m, rad, m/s, rad/s, A. Dynamics (docs
 The reference plant that validates the controller independently of MuJoCo: the law runs
 either continuously (evaluated inside the ODE right-hand side) or sampled at a rate with
 a zero-order hold, the plant integrated by ``solve_ivp`` (DOP853) at tight tolerances.
-Voltages are clipped to ±supply before they reach the motors.
+The sampled law sees the plant through the same objects as the MuJoCo robot does
+(:mod:`nh_mj.core.robot_io`): a ``Sensing`` (the true state by default), and a ``Drive``
+that clips the voltages to ±supply before they reach the motors.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from scipy.integrate import solve_ivp
 
 from nh_mj.core.controllers.base import Controller
 from nh_mj.core.params import PlantParams
+from nh_mj.core.robot_io import Drive, Sensing
 from nh_mj.core.signals import signal_array
 
 
@@ -46,6 +49,10 @@ class IdealPlant:
         m1, m2 = self.params.motors
         P, E = r.wheel_radius, r.half_axle
         return (m1.gear * (v[0] + E * v[1]) / P, m2.gear * (v[0] - E * v[1]) / P)
+
+    def drive(self) -> Drive:
+        """What reaches the motors of what the law asks: clipped to ±supply."""
+        return Drive(np.full((2, 1), -self.supply), np.full((2, 1), self.supply))
 
     def rhs(self, s: np.ndarray, V: tuple[float, float]) -> np.ndarray:
         """ṡ at state s under terminal voltages V (clipped to the supply)."""
@@ -85,22 +92,32 @@ def initial_state(q0: tuple[float, float, float],
     return np.array([*q0, *v0, *I0], dtype=float)
 
 
-def _measure(plant: IdealPlant, controller: Controller, t: float, s: np.ndarray):
-    """The controller's record of its step at time t in plant state s."""
-    q, v, current = (s[0], s[1], s[2]), (s[3], s[4]), (s[5], s[6])
-    return controller.step(t, q, v, current, plant.motor_speed(v))
+def _measure(plant: IdealPlant, controller: Controller, t: float, s: np.ndarray,
+             sensing: Sensing | None = None):
+    """The controller's record of its step at time t in plant state s, as ``sensing``
+    (None: the true state) measures it."""
+    if sensing is None:
+        q, v, current = (s[0], s[1], s[2]), (s[3], s[4]), (s[5], s[6])
+        return controller.step(t, q, v, current, plant.motor_speed(v))
+    qv, current, omega = sensing.measure(s[:5, None].copy(), s[5:, None].copy(),
+                                         np.array(plant.motor_speed((s[3], s[4])))[:, None])
+    return controller.step(t, tuple(qv[:3, 0].tolist()), tuple(qv[3:, 0].tolist()),
+                           tuple(current[:, 0].tolist()), tuple(omega[:, 0].tolist()))
 
 
 def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration: float,
              control_rate: float | None = 1000.0, record_rate: float = 1000.0,
              rtol: float = 1e-10, atol: float = 1e-12,
-             on_step: Callable[[object], None] | None = None) -> ClosedLoopRun:
+             on_step: Callable[[object], None] | None = None,
+             sensing: Sensing | None = None) -> ClosedLoopRun:
     """Run the closed loop for ``duration`` s from state ``s0``.
 
     ``control_rate`` (Hz): the law is evaluated at t = k/rate and its voltage held
     (zero-order hold); None runs it continuously inside the ODE. Records are taken at the
     control instants, or at ``record_rate`` for the continuous law (a law with an internal
-    state cannot run continuously: ValueError). The controller is reset first.
+    state cannot run continuously: ValueError). The controller is reset first. The sampled
+    law measures through ``sensing`` (None: the true state), and its voltages reach the
+    motors through the plant's :meth:`IdealPlant.drive`.
     Raises DivergenceError if the state becomes non-finite or |q| exceeds 1e3 m.
     """
     rate = control_rate if control_rate is not None else record_rate
@@ -115,7 +132,7 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
             raise ValueError(f"{controller.kind} integrates an internal state: it runs "
                              "sampled (control_rate), not continuously")
         def f(t: float, y: np.ndarray) -> np.ndarray:
-            return plant.rhs(y, _measure(plant, controller, t, y).V)
+            return plant.rhs(y, _measure(plant, controller, t, y).V_applied)
 
         sol = solve_ivp(f, (0.0, times[-1]), s, method="DOP853", t_eval=times,
                         rtol=rtol, atol=atol)
@@ -126,16 +143,19 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
             steps.append(_measure(plant, controller, t, sol.y[:, k]))
         _check(states[-1], times[-1])
         return ClosedLoopRun(steps=steps, states=states)
+    drive = plant.drive()
     for k, t in enumerate(times):
         _check(s, t)
-        step = _measure(plant, controller, t, s)
+        step = _measure(plant, controller, t, s, sensing)
         steps.append(step)
         states[k] = s
         if on_step is not None:
             on_step(step)
         if k == n:
             break
-        sol = solve_ivp(lambda _t, y, V=step.V: plant.rhs(y, V), (t, times[k + 1]), s,
+        # what the law sends (its own bound included), through the drive
+        held = tuple(drive.applied(np.array(step.V_applied)[:, None])[:, 0].tolist())
+        sol = solve_ivp(lambda _t, y, V=held: plant.rhs(y, V), (t, times[k + 1]), s,
                         method="DOP853", rtol=rtol, atol=atol)
         if not sol.success:
             raise DivergenceError(f"ideal plant: solve_ivp failed at t = {t:.4f} s: "

@@ -68,8 +68,10 @@ COMMON_SIGNALS: tuple[Signal, ...] = (
     Signal("q", 3, "m, m, rad", "measured pose (x, y, θ) of O; θ = 0 faces +y"),
     Signal("qd", 3, "m, m, rad", "reference pose (xd, yd, θd); θ = 0 faces +y"),
     Signal("e", 3, "m, m, rad", "tracking error q − qd, θ error wrapped to (−π, π]"),
-    Signal("V", 2, "V", "terminal voltages the law asks"),
-    Signal("V_applied", 2, "V", "the voltages clipped to the supply: what the driver applies"),
+    Signal("V", 2, "V", "terminal voltages the law asks: its nominal ask, before any "
+           "bound of its own or the supply's"),
+    Signal("V_applied", 2, "V", "what the driver applies: the voltages the law sends (after "
+           "its own bound, if it has one) clipped to the supply"),
     Signal("I", 2, "A", "measured armature currents"),
     Signal("omega", 2, "rad/s", "measured motor-shaft speeds"),
 )

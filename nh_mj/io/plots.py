@@ -12,6 +12,7 @@ matplotlib.use("Agg")  # headless: plots are files, never windows
 import matplotlib.pyplot as plt
 import numpy as np
 
+from nh_mj.core.metric_set import AFTER_EXPECT, BY_NAME, METRICS, Records
 from nh_mj.core.signals import Signal, signal_array
 
 PLOT_FILES = ("errors.png", "path.png", "voltages.png", "currents.png")
@@ -35,8 +36,28 @@ def _overlay(ax: plt.Axes, steps: list, t: np.ndarray, signals: list[Signal]) ->
             ax.plot(t, values[:, i], color=f"C{i}", ls="--", label=label)
 
 
-def write_plots(steps: list, out_dir: Path, title: str) -> list[Path]:
-    """Write the PNG plots of a run's records into ``out_dir``; returns their paths."""
+def _expect_marker(ax: plt.Axes, after: float | None) -> None:
+    """The expect time, after which the windowed metrics are taken (a dotted line)."""
+    if after is None:
+        return
+    names = ", ".join(m.name for m in METRICS if m.window is AFTER_EXPECT)
+    ax.axvline(after, color="0.4", ls=":", lw=1.0, label=f"expect time: {names} after it")
+
+
+def _max_e_text(steps: list, after: float | None) -> str:
+    """The declared max_e of a run's records, for a title or a legend ("" without an
+    expect time or a record after it)."""
+    if after is None:
+        return ""
+    m = BY_NAME["max_e"]
+    value = m.offline(Records.of(steps, "completed", after))
+    return "" if value is None else f"{m.name} = {value:.3g} {m.unit}"
+
+
+def write_plots(steps: list, out_dir: Path, title: str, after: float | None = None
+                ) -> list[Path]:
+    """Write the PNG plots of a run's records into ``out_dir``; returns their paths.
+    ``after``: the expect time (s), marked on the errors plot with the run's max_e."""
     signals = type(steps[0]).SIGNALS
     over = {name: [s for s in signals if s.plot == name] for name in ("I", "V")}
     t = signal_array(steps, "t")
@@ -50,7 +71,10 @@ def write_plots(steps: list, out_dir: Path, title: str) -> list[Path]:
     for i, label in enumerate(("$e_x$ (m)", "$e_y$ (m)", "$e_θ$ (rad, θ = 0 faces +y)")):
         ax.plot(t, e[:, i], label=label)
         axl.semilogy(t, np.maximum(np.abs(e[:, i]), 1e-16), label=label)
-    ax.set(ylabel="e = q − qd", title=f"Tracking errors: {title}")
+    _expect_marker(axl, after)
+    max_e = _max_e_text(steps, after)
+    ax.set(ylabel="e = q − qd", title=f"Tracking errors: {title}"
+           + (f"\n{max_e} for t ≥ {after:g} s" if max_e else ""))
     axl.set(xlabel="t (s)", ylabel="|e|")
     _save(fig, [ax, axl], paths[0])
 
@@ -91,15 +115,20 @@ def write_plots(steps: list, out_dir: Path, title: str) -> list[Path]:
 COMPARE_PLOTS = ("compare_errors.png", "compare_paths.png", "compare_voltages.png")
 
 
-def write_compare_plots(runs: dict[str, list], out_dir: Path, title: str) -> list[Path]:
-    """Overlays of several laws on one scenario: max_i |e_i| on a log scale, the x-y
-    paths with the reference, and the applied voltages."""
+def write_compare_plots(runs: dict[str, list], out_dir: Path, title: str,
+                        after: float | None = None) -> list[Path]:
+    """Overlays of several laws on one scenario: max_i |e_i| on a log scale (each law's
+    max_e after the expect time ``after`` in its legend), the x-y paths with the
+    reference, and the applied voltages."""
     paths = [out_dir / name for name in COMPARE_PLOTS]
     fig, ax = plt.subplots(figsize=(8, 4))
     for kind, steps in runs.items():
         e = np.max(np.abs(signal_array(steps, "e")), axis=1)
-        ax.semilogy(signal_array(steps, "t"), np.maximum(e, 1e-16), label=kind)
-    ax.set(xlabel="t (s)", ylabel="max |e_i| (m, rad)", title=f"Tracking errors: {title}")
+        max_e = _max_e_text(steps, after)
+        ax.semilogy(signal_array(steps, "t"), np.maximum(e, 1e-16),
+                    label=f"{kind} ({max_e})" if max_e else kind)
+    _expect_marker(ax, after)
+    ax.set(xlabel="t (s)", ylabel="max_i |e_i| (m or rad)", title=f"Tracking errors: {title}")
     _save(fig, [ax], paths[0])
 
     fig, ax = plt.subplots(figsize=(6, 6))

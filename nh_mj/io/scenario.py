@@ -74,10 +74,21 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
-TINY = sys.float_info.min
-"""The least positive number a field accepts (the smallest normal float, 2.2e-308): a
-positive value below it is subnormal, and dividing by it overflows to inf."""
-Pos = Annotated[float, Field(ge=TINY)]
+POS_MIN, POS_MAX = 1e-12, 1e12
+"""The range of a positive quantity (Pos, and every law option that must be > 0): far
+beyond any physical value here, and far enough inside the floats that its reciprocal,
+square or product with another stays finite and normal (a positive number below
+2.2e-308 is subnormal, and dividing by it overflows)."""
+Pos = Annotated[float, Field(ge=POS_MIN, le=POS_MAX)]
+Factor = Annotated[float, Field(ge=1e-3, le=1e3)]
+"""A dimensionless factor applied to a model parameter (−), 1e-3 to 1e3."""
+Rate = Annotated[float, Field(ge=1e-6, le=100.0)]
+"""A reference's angular or parameter rate (rad/s): up to 100 (no robot here turns
+faster), from 1e-6 (a period of 2π·1e6 s)."""
+Angle = Annotated[float, Field(ge=-1e6, le=1e6)]
+"""An angle (rad), |angle| <= 1e6 (about 160,000 turns: sin and cos stay accurate)."""
+Std = Annotated[float, Field(ge=0.0, le=1e3)]
+"""A noise standard deviation, 0 to 1e3 in its unit."""
 NonNeg = Annotated[float, Field(ge=0.0)]
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -88,13 +99,13 @@ Coord = Annotated[float, Field(ge=-WORKSPACE, le=WORKSPACE)]
 Size = Annotated[float, Field(ge=1e-3, le=WORKSPACE)]
 """A reference's radius or semi-axis (m), 1 mm to 10 km."""
 Point = tuple[Coord, Coord]
-Pose = tuple[Coord, Coord, float]
+Pose = tuple[Coord, Coord, Angle]
 
 
 class Payload(_Model):
     mass: NonNeg = Field(0.0, description="extra mass on the chassis (kg)")
-    offset: Vec3 = Field((0.0, 0.0, 0.0),
-                         description="payload position in the chassis frame from O (m)")
+    offset: tuple[Coord, Coord, Coord] = Field(
+        (0.0, 0.0, 0.0), description="payload position in the chassis frame from O (m)")
 
 
 class Robot(_Model):
@@ -115,7 +126,8 @@ class Motors(_Model):
     R: Pos | None = Field(None, description="armature resistance (Ω)")
     Ka: Pos | None = Field(None, description="back-EMF constant (V·s/rad)")
     KN: Pos | None = Field(None, description="torque constant (N·m/A)")
-    gear: Pos | None = Field(None, description="gear ratio (motor speed / wheel speed)")
+    gear: Factor | None = Field(None, description="gear ratio (motor speed / wheel speed), "
+                                "1e-3 to 1e3")
     supply: Pos | None = Field(None, description="supply voltage limit |V| (V)")
     current_limit: Pos | None = Field(None, description="the motor driver's current limit "
                                       "|I| (A), told to the laws that respect one (the "
@@ -128,15 +140,15 @@ class Motors(_Model):
 class Mismatch(_Model):
     """Factors applied to the controller's model only (1 = exact)."""
 
-    m: Pos = 1.0
-    I0: Pos = 1.0
-    wheel_radius: Pos = Field(1.0, description="the paper's P")
-    half_axle: Pos = Field(1.0, description="the paper's E")
-    L: Pos = 1.0
-    R: Pos = 1.0
-    Ka: Pos = 1.0
-    KN: Pos = 1.0
-    gear: Pos = 1.0
+    m: Factor = 1.0
+    I0: Factor = 1.0
+    wheel_radius: Factor = Field(1.0, description="the paper's P")
+    half_axle: Factor = Field(1.0, description="the paper's E")
+    L: Factor = 1.0
+    R: Factor = 1.0
+    Ka: Factor = 1.0
+    KN: Factor = 1.0
+    gear: Factor = 1.0
 
 
 class ControllerBase(_Model):
@@ -178,8 +190,8 @@ def options_model(cls: type) -> type[_Model]:
     for f in dataclasses.fields(cls):
         hint = hints[f.name]
         bounds = {k: f.metadata[k] for k in _BOUNDS if k in f.metadata}
-        if bounds.get("gt") == 0.0:  # positive: normal too, as Pos (1/x must not overflow)
-            bounds["ge"] = TINY
+        if bounds.get("gt") == 0.0:  # positive: within Pos's range (1/x must not overflow)
+            bounds = {"ge": POS_MIN, "le": POS_MAX}
         doc = f.metadata.get("doc")
         if dataclasses.is_dataclass(hint):
             sub = options_model(hint)
@@ -202,21 +214,21 @@ def options_model(cls: type) -> type[_Model]:
 class Circle(_Model):
     kind: Literal["circle"]
     radius: Size = Field(description="m")
-    rate: Pos = Field(description="angular rate about the centre (rad/s)")
+    rate: Rate = Field(description="angular rate about the centre (rad/s)")
     center: Point = (0.0, 0.0)
     direction: Literal["ccw", "cw"] = "ccw"
-    phase: float = Field(0.0, description="angle of the start point about the centre (rad)")
+    phase: Angle = Field(0.0, description="angle of the start point about the centre (rad)")
 
 
 class EllipseRef(_Model):
     kind: Literal["ellipse"]
     a: Size = Field(description="semi-axis along the ellipse's x (m)")
     b: Size = Field(description="semi-axis along the ellipse's y (m)")
-    rate: Pos = Field(description="parameter rate (rad/s)")
+    rate: Rate = Field(description="parameter rate (rad/s)")
     center: Point = (0.0, 0.0)
-    psi: float = Field(0.0, description="orientation of the ellipse's x axis (rad)")
+    psi: Angle = Field(0.0, description="orientation of the ellipse's x axis (rad)")
     direction: Literal["ccw", "cw"] = "ccw"
-    phase: float = 0.0
+    phase: Angle = 0.0
 
 
 class TabulatedRef(_Model):
@@ -239,8 +251,8 @@ class LineRef(_Model):
     """A straight line (breaks Assumption 1: for the laws that need none)."""
 
     kind: Literal["line"]
-    speed: Pos = Field(description="m/s")
-    heading: float = Field(0.0, description="θd (rad); θ = 0 faces +y, so the line runs "
+    speed: Annotated[float, Field(ge=1e-6, le=100.0)] = Field(description="m/s, at most 100")
+    heading: Angle = Field(0.0, description="θd (rad); θ = 0 faces +y, so the line runs "
                            "along (−sin θd, cos θd)")
     start: Point = Field((0.0, 0.0), description="(x, y) of the reference at t = 0 (m)")
 
@@ -251,7 +263,7 @@ class FigureEightRef(_Model):
 
     kind: Literal["figure8"]
     size: Size = Field(description="half-width a (m)")
-    rate: Pos = Field(description="parameter rate (rad/s)")
+    rate: Rate = Field(description="parameter rate (rad/s)")
     center: Point = (0.0, 0.0)
 
 
@@ -297,12 +309,12 @@ Disturbance = Annotated[PayloadStep | FrictionChange | Push, Field(discriminator
 class SensorNoise(_Model):
     seed: Annotated[int, Field(ge=0)] = Field(0, description="of the noise generator "
                                               "(numpy's default_rng: >= 0)")
-    pose: tuple[NonNeg, NonNeg, NonNeg] = Field((0.0, 0.0, 0.0),
+    pose: tuple[Std, Std, Std] = Field((0.0, 0.0, 0.0),
                                                 description="std of x, y (m), θ (rad)")
-    velocity: tuple[NonNeg, NonNeg] = Field((0.0, 0.0),
+    velocity: tuple[Std, Std] = Field((0.0, 0.0),
                                             description="std of v1 (m/s), v2 (rad/s)")
-    current: NonNeg = Field(0.0, description="std of each current (A)")
-    motor_speed: NonNeg = Field(0.0, description="std of each motor speed (rad/s)")
+    current: Std = Field(0.0, description="std of each current (A)")
+    motor_speed: Std = Field(0.0, description="std of each motor speed (rad/s)")
 
 
 class Render(_Model):
@@ -345,7 +357,7 @@ class Scenario(_Model):
                                "where a user's own controller registers itself")
     plant: Literal["mujoco", "ideal"] = Field("mujoco", description="the MJCF robot, or the "
                                               "paper's ideal model (50)-(52)")
-    duration: Annotated[float, Field(ge=TINY, le=600.0)] = Field(
+    duration: Annotated[float, Field(ge=1e-6, le=600.0)] = Field(
         description="s, at most 600 (the run's record is kept in memory: ~2 KB per step)")
     robot: Robot = Robot()
     motors: Motors = Motors()
@@ -484,10 +496,8 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
         bound = next(iter(ctx.values()))
-        if kind == "greater_than_equal" and bound == TINY:  # Pos: "> 0", and normal
-            if isinstance(got, int | float) and got > 0.0:
-                return path, (f"must be at least {TINY:.4g} (below it 1/x overflows), "
-                              f"got {got!r}")
+        if kind == "greater_than_equal" and bound == POS_MIN and not (
+                isinstance(got, int | float) and got > 0.0):  # a positive quantity
             return path, f"must be > 0, got {got!r}"
         return path, f"must be {op} {bound:g}, got {got!r}"
     if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):

@@ -10,62 +10,55 @@ LMI, …) is reported as refused with the reason; the others still complete.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from nh_mj.core.metrics import clipped_time, electrical_energy, error_after, settling_time
-from nh_mj.core.signals import signal_array
+from nh_mj.core.metric_set import (
+    Records,
+    Value,
+    cell,
+    empty_values,
+    expect_time,
+    offline_values,
+    table_metrics,
+    window_note,
+)
 from nh_mj.io.plots import write_compare_plots
 from nh_mj.io.scenario import Scenario, ScenarioError
 from nh_mj.run.evaluate import strict_json
 from nh_mj.run.run import run_scenario
 
 COMPARE_JSON, COMPARE_MD = "compare.json", "compare.md"
+__all__ = ["COMPARE_JSON", "COMPARE_MD", "CompareRow", "compare", "expect_time",
+           "markdown_table", "row_of", "table_rows"]
 
 
 @dataclass(frozen=True)
 class CompareRow:
-    """One law's numbers. Errors are max_i |e_i| (m or rad) over t ≥ ``after`` (s);
-    settling times (s) None when not reached; voltages V, currents A, energy J, the
-    time the supply clipped the law s. Metrics are None for a refused law."""
+    """One law's numbers: every declared metric (:data:`nh_mj.core.metric_set.METRICS`)
+    by name in ``values``, its errors over t ≥ ``after`` (s, the expect time); all None
+    for a refused law. ``row["max_e"]`` reads one."""
 
     kind: str
     status: str  # completed, diverged, refused
     message: str
     after: float
-    rms_e: float | None = None
-    max_e: float | None = None
-    settling_1e2: float | None = None
-    settling_1e3: float | None = None
-    peak_V_asked: float | None = None
-    peak_V_applied: float | None = None
-    clipped_s: float | None = None
-    peak_I: float | None = None
-    energy_J: float | None = None
+    values: dict[str, Value] = field(default_factory=empty_values)
 
+    def __getitem__(self, name: str) -> Value:
+        return self.values[name]
 
-def expect_time(scenario: Scenario) -> float:
-    """The time after which errors are judged: the scenario's earliest ``expect.max_error``
-    bound, else half the run."""
-    bounds = [b.after for b in scenario.expect.max_error]
-    return min(bounds) if bounds else scenario.duration / 2.0
+    def as_dict(self) -> dict[str, Any]:
+        """The row of compare.json: kind, status, message, then the metrics."""
+        return {"kind": self.kind, "status": self.status, "message": self.message,
+                **self.values}
 
 
 def row_of(kind: str, status: str, message: str, steps: list, after: float) -> CompareRow:
     """The row of a run's records (completed or diverged)."""
-    if len(steps) < 2:
-        return CompareRow(kind, status, message, after)
-    t, e = signal_array(steps, "t"), signal_array(steps, "e")
-    V, Va, current = (signal_array(steps, n) for n in ("V", "V_applied", "I"))
-    tail = error_after(t, e, after)
-    return CompareRow(
-        kind, status, message, after,
-        rms_e=tail[0] if tail else None, max_e=tail[1] if tail else None,
-        settling_1e2=settling_time(t, e, 1e-2) if status == "completed" else None,
-        settling_1e3=settling_time(t, e, 1e-3) if status == "completed" else None,
-        peak_V_asked=float(abs(V).max()), peak_V_applied=float(abs(Va).max()),
-        clipped_s=clipped_time(t, V, Va), peak_I=float(abs(current).max()),
-        energy_J=electrical_energy(t, Va, current))
+    return CompareRow(kind, status, message, after,
+                      offline_values(Records.of(steps, status, after)))
 
 
 def compare(scenario: Scenario, source: str, kinds: list[str], out_dir: Path, *,
@@ -87,40 +80,31 @@ def compare(scenario: Scenario, source: str, kinds: list[str], out_dir: Path, *,
         rows.append(row_of(kind, result.status, result.message, result.steps, after))
         runs[kind] = result.steps
     if runs:
-        write_compare_plots(runs, out_dir, scenario.description)
-    doc = {"scenario": scenario.description, "after_s": after,
-           "rows": [asdict(r) for r in rows]}
+        write_compare_plots(runs, out_dir, scenario.description, after=after)
+    doc = {"scenario": scenario.description, "expect_time_s": after,
+           "rows": [r.as_dict() for r in rows]}
     (out_dir / COMPARE_JSON).write_text(
         json.dumps(strict_json(doc), indent=2, allow_nan=False) + "\n")
     (out_dir / COMPARE_MD).write_text(markdown_table(rows, scenario.description) + "\n")
     return rows
 
 
-_COLUMNS = (("law", "kind"), ("status", "status"), ("RMS |e|", "rms_e"),
-            ("max |e|", "max_e"), ("settle 1e-2 (s)", "settling_1e2"),
-            ("settle 1e-3 (s)", "settling_1e3"), ("peak |V| asked", "peak_V_asked"),
-            ("peak |V| applied", "peak_V_applied"), ("clipped (s)", "clipped_s"),
-            ("peak |I| (A)", "peak_I"), ("energy (J)", "energy_J"))
-
-
-def _cell(row: CompareRow, attr: str) -> str:
-    value = getattr(row, attr)
-    if value is None:
-        return "not reached" if attr.startswith("settling") and row.status == "completed" \
-            else "–"
-    return f"{value:.3g}" if isinstance(value, float) else str(value)
-
-
 def table_rows(rows: list[CompareRow]) -> list[list[str]]:
-    """The header and one list of cells per law."""
-    return [[h for h, _ in _COLUMNS], *([_cell(r, a) for _, a in _COLUMNS] for r in rows)]
+    """The header and one list of cells per law: the law, its status and the metrics
+    declared for the table."""
+    metrics = table_metrics()
+    return [["law", "status", *(m.heading for m in metrics)],
+            *([r.kind, r.status, *(cell(m, r[m.name], r.status) for m in metrics)]
+              for r in rows)]
 
 
 def markdown_table(rows: list[CompareRow], title: str) -> str:
     cells = table_rows(rows)
     after = rows[0].after if rows else 0.0
-    lines = [f"# {title}", "", f"Errors: max_i |e_i| (m, m, rad) for t ≥ {after:g} s.", "",
-             "| " + " | ".join(cells[0]) + " |", "|" + "---|" * len(cells[0])]
-    lines += ["| " + " | ".join(c) + " |" for c in cells[1:]]
+    note = window_note(after)
+    lines = [f"# {title}", "", f"{note[0].upper()}{note[1:]}; every metric: docs/metrics.md, "
+             "compare.json.", ""]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in cells]
+    lines.insert(5, "|" + "---|" * len(cells[0]))
     notes = [f"- {r.kind}: {r.status}: {r.message}" for r in rows if r.message]
     return "\n".join([*lines, *(["", *notes] if notes else [])])

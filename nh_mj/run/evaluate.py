@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from nh_mj.core.metrics import TrackingMetrics, electrical_energy, tracking_metrics
+from nh_mj.core.metric_set import Records, Value, offline_values
 from nh_mj.core.signals import signal_array
 from nh_mj.io.mcap_log import run_metadata
 from nh_mj.io.scenario import Scenario
@@ -34,14 +34,16 @@ class Check:
 
 @dataclass
 class RunResult:
-    """What a run produced. status: completed, diverged or interrupted."""
+    """What a run produced. status: completed, diverged or interrupted; metrics: every
+    declared metric (:data:`nh_mj.core.metric_set.METRICS`) by name, its errors over
+    t ≥ ``after`` (s, the expect time)."""
 
     out_dir: Path
     status: str
     message: str
     steps: list
-    metrics: TrackingMetrics | None
-    energy: float
+    metrics: dict[str, Value]
+    after: float
     wall_time: float
     checks: list[Check] = field(default_factory=list)
     video: Path | None = None
@@ -55,15 +57,13 @@ class RunResult:
         return sim_time / self.wall_time if self.wall_time > 0 else math.inf
 
 
-def run_metrics(steps: list) -> tuple[TrackingMetrics | None, float]:
-    """The metrics and the electrical energy (J) of a run's records."""
-    if len(steps) < 2:
-        return None, 0.0
-    t, e, V, current = (signal_array(steps, n) for n in ("t", "e", "V_applied", "I"))
-    return tracking_metrics(t, e, V, current), electrical_energy(t, V, current)
+def run_metrics(steps: list, status: str, after: float) -> dict[str, Value]:
+    """Every declared metric of a run's records (offline forms), by name; ``after``: the
+    expect time (s)."""
+    return offline_values(Records.of(steps, status, after))
 
 
-def checks_of(scenario: Scenario, steps: list, metrics: TrackingMetrics | None) -> list[Check]:
+def checks_of(scenario: Scenario, steps: list) -> list[Check]:
     """Evaluate the scenario's ``expect:`` bounds on a run's records."""
     checks: list[Check] = []
     t, e = signal_array(steps, "t"), np.abs(signal_array(steps, "e"))
@@ -75,8 +75,9 @@ def checks_of(scenario: Scenario, steps: list, metrics: TrackingMetrics | None) 
         asked = max((max(abs(s.V[0]), abs(s.V[1])) for s in steps), default=None)
         checks.append(Check("peak |V| asked by the law", scenario.expect.max_voltage, asked))
     if scenario.expect.max_current is not None:
-        checks.append(Check("peak |I|", scenario.expect.max_current,
-                            metrics.peak_I if metrics else None))
+        peak = (float(np.max(np.abs(signal_array(steps, "I")))) if len(steps) >= 2
+                else None)
+        checks.append(Check("peak |I|", scenario.expect.max_current, peak))
     if steps and steps[-1].t < scenario.duration - 1e-9:
         for c in checks:
             c.value = None  # a run that stopped early meets no bound
@@ -114,8 +115,8 @@ def write_summary(result: RunResult, setup: Setup, source: str) -> Path:
         "message": result.message,
         "steps": len(result.steps),
         "sim_time": result.steps[-1].t if result.steps else 0.0,
-        "metrics": asdict(result.metrics) if result.metrics else None,
-        "electrical_energy_J": result.energy,
+        "expect_time_s": result.after,
+        "metrics": result.metrics,
         "checks": [{"name": c.name, "bound": c.bound, "value": c.value, "passed": c.passed}
                    for c in result.checks],
         "video": ({"file": result.video.name, "frames": result.frames,

@@ -7,7 +7,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
+from nh_mj.core.robot_io import Sensing, stop_reasons
 from nh_mj.io.scenario import Scenario, load_scenario, scenario_path
 from nh_mj.run.resolve import Setup, resolve
 from nh_mj.sim.disturbances import DISTURBANCES, Disturbance
@@ -22,7 +25,8 @@ from nh_mj.sim.task import (
 )
 
 
-def _events(scenario: Scenario) -> tuple[Disturbance, ...]:
+def disturbances_of(scenario: Scenario) -> tuple[Disturbance, ...]:
+    """The scenario's disturbances as the kernel's events."""
     return tuple(DISTURBANCES[d.kind](**d.model_dump(exclude={"kind"}))
                  for d in scenario.disturbances)
 
@@ -44,7 +48,7 @@ def make_environment_and_policy(setup: Setup, on_step: Callable[[Any], None] | N
     sc = setup.scenario
     task = TrackingTask(reference=setup.reference, initial_pose=sc.initial_state.pose,
                         initial_velocity=sc.initial_state.velocity, sensors=sensors_of(sc),
-                        events=_events(sc))
+                        events=disturbances_of(sc))
     env = make_environment(setup.model, task, sc.duration, sc.substeps)
     return env, ControllerPolicy(setup.controller, on_step=on_step)
 
@@ -66,20 +70,23 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
     a tracking error exceeds ``expect.abort_error``.
     """
     sc = setup.scenario
-    bound = sc.expect.abort_error
+    bound = np.array([sc.expect.abort_error])
 
-    def guarded(step: Any) -> None:
+    def guarded(step: Any) -> None:  # the kernel's stop rules, after the step's record
         on_step(step)
-        worst = max(abs(step.e[0]), abs(step.e[1]), abs(step.e[2]))
-        if not worst <= bound:  # also catches NaN
-            raise DivergenceError(f"tracking error {worst:.3g} exceeds expect.abort_error = "
-                                  f"{bound:g} at t = {step.t:.3f} s")
+        e = np.array(step.e)[:, None]
+        V = np.array([*step.V, *step.V_applied])[:, None]  # the ask and what is sent
+        state = np.array([*step.q, *step.I, *step.omega])
+        stops = stop_reasons(step.t, np.abs(e).max(axis=0), bound, V,
+                             np.isfinite(state).all(keepdims=True))
+        if stops:
+            raise DivergenceError(stops[0][1])
 
     if sc.plant == "ideal":
         plant = IdealPlant(setup.true_params, supply=setup.supply)
         s0 = initial_state(sc.initial_state.pose, sc.initial_state.velocity)
         simulate(plant, setup.controller, s0, sc.duration, control_rate=sc.controller.rate,
-                 on_step=guarded)
+                 on_step=guarded, sensing=Sensing([sensors_of(sc)]))
         return
     env, policy = make_environment_and_policy(setup, on_step=guarded)
     after = on_physics if on_physics is not None else (lambda _physics: None)

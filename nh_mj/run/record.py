@@ -102,7 +102,8 @@ class FrameRecorder:
 
 class EventLog:
     """Turns what happens during a run into the log's steps and events (no-op without a
-    log): disturbances as they act, and the supply clipping the law's voltages."""
+    log): disturbances as they act, and the voltages applied differing from those the law
+    asks (the supply's clip, or the law's own bound)."""
 
     def __init__(self, log: RunLog | None, scenario: Scenario, supply: float) -> None:
         self.log, self.supply = log, supply
@@ -121,10 +122,15 @@ class EventLog:
         clipping = step.V_applied != step.V
         if clipping != self.clipping:
             self.clipping = clipping
-            self.log.write_event(step.t, "warning" if clipping else "info",
-                                 f"the law asks {max(map(abs, step.V)):.2f} V, clipped to the "
-                                 f"{self.supply:g} V supply" if clipping
-                                 else "voltages back within the supply")
+            asked = max(map(abs, step.V))
+            if not clipping:
+                text = "voltages applied as asked again"
+            elif asked > self.supply:
+                text = f"the law asks {asked:.2f} V, clipped to the {self.supply:g} V supply"
+            else:  # a law that bounds its own output (V_applied: what it sends)
+                text = (f"the law asks {asked:.2f} V and bounds it itself to "
+                        f"{max(map(abs, step.V_applied)):.2f} V")
+            self.log.write_event(step.t, "warning" if clipping else "info", text)
 
     def event(self, t: float, level: str, message: str) -> None:
         if self.log is not None:

@@ -3,6 +3,7 @@ and the controller, with one-line errors for what only these can tell (no steppi
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -77,13 +78,20 @@ def _compile(scenario: Scenario, file: str) -> tuple[mujoco.MjModel, str, PlantP
         motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
         timestep=scenario.physics.timestep, motor_model=m.model)
     try:
-        model, mjcf = build_model(build)
-        return model, mjcf, robot_model.plant_params(model)
+        return _compiled(build)
     except ValueError as exc:
         problem = str(exc).strip().splitlines()[0]
         if m.model == "builtin" and "built-in" in problem:
             raise ScenarioError(file, "motors.model", f"builtin: {problem}") from None
         raise ScenarioError(file, "robot.model", f"{path} does not compile: {problem}") from None
+
+
+@functools.lru_cache(maxsize=32)
+def _compiled(build: RobotBuild) -> tuple[mujoco.MjModel, str, PlantParams]:
+    """One compiled model per distinct physics, shared by every Setup that has it (a sweep
+    of 1000 model mismatches compiles one; a run steps a copy of it, never this one)."""
+    model, mjcf = build_model(build)
+    return model, mjcf, robot_model.plant_params(model)
 
 
 def _config_error(exc: ControllerConfigError, kind: str, file: str) -> ScenarioError:

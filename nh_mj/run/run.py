@@ -16,6 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from nh_mj.core.metric_set import expect_time
 from nh_mj.core.plant import DivergenceError
 from nh_mj.io.plots import write_plots
 from nh_mj.io.scenario import Scenario
@@ -115,15 +116,15 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
             events.event(t_end, {"completed": "info", "diverged": "error"}.get(status, "warning"),
                          f"run {status}" + (f": {message}" if message else ""))
             run_log.close(status=status)
-    metrics, energy = run_metrics(steps)
+    after = expect_time(scenario)
     result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
-                       metrics=metrics, energy=energy, wall_time=wall,
-                       checks=checks_of(scenario, steps, metrics), video=video,
+                       metrics=run_metrics(steps, status, after), after=after,
+                       wall_time=wall, checks=checks_of(scenario, steps), video=video,
                        frames=recorder.frames if recorder is not None else 0, notes=notes,
                        lmi=_lmi_line(setup))
     write_summary(result, setup, source)
     if scenario.outputs.plots and len(steps) >= 2:
-        write_plots(steps, out_dir, f"{scenario.description} ({setup.kind})")
+        write_plots(steps, out_dir, f"{scenario.description} ({setup.kind})", after=after)
     if status == "interrupted":
         raise KeyboardInterrupt
     return result

@@ -1,10 +1,12 @@
 """Disturbances of a MuJoCo run: one class per kind, each applying and undoing itself.
 
-A disturbance acts at sim time ``t`` (s): :meth:`apply` changes the physics (model or
-data), :meth:`restore` undoes it (at the end of its ``duration`` if it has one, and
-before every episode, so that an episode never starts disturbed). The controller is not
-told. Adding a kind is one class here plus its entry in :data:`DISTURBANCES` (and its
-schema section in :mod:`nh_mj.io.scenario`, which a test keeps in step with this table).
+A disturbance acts at sim time ``t`` (s): :meth:`apply` changes one robot's row of the
+model and data fields (:class:`nh_mj.sim.kernel.ModelRows`: a single run's MjModel, or a
+batch's per-simulation fields), :meth:`restore` undoes it (at the end of its ``duration``
+if it has one, and before every episode, so that an episode never starts disturbed). The
+controller is not told. Adding a kind is one class here plus its entry in
+:data:`DISTURBANCES` (and its schema section in :mod:`nh_mj.io.scenario`, which a test
+keeps in step with this table).
 """
 
 from __future__ import annotations
@@ -16,10 +18,9 @@ from typing import Any
 
 @dataclass(frozen=True)
 class Disturbance(ABC):
-    """Applied before the first physics step at or after t (s). dm_control's step has by
-    then computed that step's positions (mj_step1), so the change acts from the next
-    physics step on: one timestep late, which the log's event time (the control step)
-    shows. :meth:`end` says when it is undone (None: it lasts)."""
+    """Applied at the first control step at or after t (s), before its physics steps:
+    it acts from that control step's first ``mj_step`` on, in a single run and in a batch
+    alike. :meth:`end` says when it is undone (None: it lasts)."""
 
     t: float
 
@@ -28,12 +29,12 @@ class Disturbance(ABC):
         return None
 
     @abstractmethod
-    def apply(self, physics: Any) -> None:
-        """Change the physics (a :class:`~nh_mj.sim.task.DiffDrivePhysics`)."""
+    def apply(self, target: Any, row: int) -> None:
+        """Change robot ``row`` of ``target`` (a :class:`~nh_mj.sim.kernel.ModelRows`)."""
 
     @abstractmethod
-    def restore(self, physics: Any) -> None:
-        """Undo :meth:`apply`: the physics as compiled."""
+    def restore(self, target: Any, row: int) -> None:
+        """Undo :meth:`apply`: robot ``row`` as compiled."""
 
 
 @dataclass(frozen=True)
@@ -44,11 +45,11 @@ class PayloadStep(Disturbance):
     mass: float = 0.0
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
-    def apply(self, physics: Any) -> None:
-        physics.drop_payload(self.mass, self.offset)
+    def apply(self, target: Any, row: int) -> None:
+        target.drop_payload(row, self.mass, self.offset)
 
-    def restore(self, physics: Any) -> None:
-        physics.restore_payload()
+    def restore(self, target: Any, row: int) -> None:
+        target.restore_payload(row)
 
 
 @dataclass(frozen=True)
@@ -57,11 +58,11 @@ class FrictionChange(Disturbance):
 
     friction: float = 1.0
 
-    def apply(self, physics: Any) -> None:
-        physics.set_wheel_friction(self.friction)
+    def apply(self, target: Any, row: int) -> None:
+        target.set_wheel_friction(row, self.friction)
 
-    def restore(self, physics: Any) -> None:
-        physics.restore_wheel_friction()
+    def restore(self, target: Any, row: int) -> None:
+        target.restore_wheel_friction(row)
 
 
 @dataclass(frozen=True)
@@ -74,11 +75,11 @@ class Push(Disturbance):
     def end(self) -> float:
         return self.t + self.duration
 
-    def apply(self, physics: Any) -> None:
-        physics.push(self.force)
+    def apply(self, target: Any, row: int) -> None:
+        target.push(row, self.force)
 
-    def restore(self, physics: Any) -> None:
-        physics.push((0.0, 0.0))
+    def restore(self, target: Any, row: int) -> None:
+        target.push(row, (0.0, 0.0))
 
 
 DISTURBANCES: dict[str, type[Disturbance]] = {

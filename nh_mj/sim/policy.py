@@ -13,7 +13,8 @@ from nh_mj.core.controllers.base import Controller
 
 class ControllerPolicy:
     """Wraps a :class:`~nh_mj.core.controllers.base.Controller`; each call evaluates the
-    law on the observation and returns the voltages it asks (the task clips them).
+    law on the observation and returns the record's V_applied, what the law sends clipped
+    to the supply (not V, its nominal ask; the task clips again to the ctrlrange, a no-op).
 
     ``on_step`` (optional) receives every step's record (the controller's ``Record``);
     ``last`` holds the latest one. :meth:`reset` restarts the law's internal state.
@@ -37,4 +38,4 @@ class ControllerPolicy:
         self.last = step
         if self.on_step is not None:
             self.on_step(step)
-        return np.array(step.V)
+        return np.array(step.V_applied)

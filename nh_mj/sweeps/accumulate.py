@@ -7,7 +7,8 @@ from that step's t (s, shared by the group), e (n, 3), V asked and applied (n, 2
 measured currents I (n, 2):
 
 - per window start a_w (s): RMS and max of |e| per component over the records with
-  t >= a_w (sum of e², count, running max);
+  t >= a_w (sum of e², count, running max), and the RMS of max_i |e_i| (sum of its
+  square): the online forms of nh_mj.core.metric_set's error metrics;
 - settling times to each threshold: the first record time after which max_i |e_i| stays
   below it (``settling_time``'s rule), NaN while it is not below (None in the results);
 - peak |V| asked and applied, peak |I|;
@@ -32,8 +33,9 @@ import numpy as np
 Rows = slice | np.ndarray
 
 # the per-robot accumulators (last axis: the robot)
-_ROW_FIELDS = ("records", "t_first", "t_last", "sum_e2", "count", "max_e", "settle", "peaks",
-               "clipped_time", "energy", "prev_V", "prev_I", "prev_clipped")
+_ROW_FIELDS = ("records", "t_first", "t_last", "sum_e2", "sum_mag2", "count", "max_e",
+               "settle", "peaks", "clipped_time", "energy", "prev_V", "prev_I",
+               "prev_clipped")
 
 
 class OnlineMetrics:
@@ -51,6 +53,7 @@ class OnlineMetrics:
         self.t_first = np.full(n, np.nan)
         self.t_last = np.full(n, np.nan)
         self.sum_e2 = np.zeros((nw, 3, n))
+        self.sum_mag2 = np.zeros((nw, n))  # Σ (max_i |e_i|)²
         self.count = np.zeros((nw, n), np.int64)
         self.max_e = np.zeros((nw, 3, n))
         self.settle = np.full((nt, n), np.nan)
@@ -104,6 +107,7 @@ class OnlineMetrics:
         active = bisect.bisect_right(self.windows, t)  # the windows with start <= t
         if active:
             views["sum_e2"][:active] += e * e
+            views["sum_mag2"][:active] += mag * mag
             views["count"][:active] += 1
             np.maximum(views["max_e"][:active], ae, out=views["max_e"][:active])
         settle = views["settle"]
@@ -141,6 +145,11 @@ class OnlineMetrics:
         if c == 0:
             return (math.nan,) * 3
         return tuple(float(x) for x in np.sqrt(self.sum_e2[w, :, i] / c))
+
+    def rms_mag(self, i: int, w: int = 0) -> float:
+        """RMS of max_i |e_i| over window w of robot (column) i; NaN if it is empty."""
+        c = int(self.count[w, i])
+        return math.sqrt(float(self.sum_mag2[w, i]) / c) if c else math.nan
 
     def max_abs_e(self, i: int, w: int = 0) -> tuple[float, float, float]:
         if self.count[w, i] == 0:

@@ -14,29 +14,26 @@ from typing import Any
 
 import pandas as pd
 
+from nh_mj.core.metric_set import METRIC_NAMES, Online, expect_time, online_values
 from nh_mj.io.sweep_spec import Sweep, parse_sweep
-from nh_mj.run.compare import expect_time
-from nh_mj.sweeps.batch import run_batch
+from nh_mj.sweeps.batch import BatchRun
 from nh_mj.sweeps.scenarios import robots_from_scenarios, windows_of
 
 ROW_COLUMNS = ("run", "controller", "status", "converged", "stop_time", "reason",
-               "rms_e_position", "rms_e_heading", "max_e", "settling_1e2", "settling_1e3",
-               "peak_V_asked", "peak_V_applied", "clipped_s", "peak_I", "energy_J")
-"""The result columns of every run, after the swept values (one column per axis key).
-Errors are judged over t >= the run's expect time (its earliest ``expect.max_error``
-bound, else half the run): rms_e_position = √(RMS e_x² + RMS e_y²) (m), rms_e_heading
-(rad), max_e = max_i |e_i| (m or rad). converged: the run completed and met its
+               *METRIC_NAMES)
+"""The result columns of every run, after the swept values (one column per axis key):
+then every declared metric (:data:`nh_mj.core.metric_set.METRICS`, docs/metrics.md), by
+its online form; the errors over t >= the run's expect time (its earliest
+``expect.max_error`` bound, else half the run), as ``nh-mj run`` of the run's
+``--expand``ed scenario reports them. converged: the run completed and met its
 ``expect.max_error`` bounds (the voltage and current bounds are reported, not judged);
 NA (not judged) for a run whose scenario has no ``expect.max_error`` bound: convergence
 needs a bound to mean anything, and ``all([])`` would call every completed run converged,
-however large its error. Settling times (s) are null when never reached; stop_time and reason
-are null unless the run diverged."""
+however large its error. stop_time and reason are null unless the run diverged."""
 
 
-FLOAT_COLUMNS = ("stop_time", "rms_e_position", "rms_e_heading", "max_e", "settling_1e2",
-                 "settling_1e3", "peak_V_asked", "peak_V_applied", "clipped_s", "peak_I",
-                 "energy_J")
-"""Float64 columns; NaN where the value is null (never reached, not diverged)."""
+FLOAT_COLUMNS = ("stop_time", *METRIC_NAMES)
+"""Float64 columns; NaN where the value is null (not measured, not diverged)."""
 
 
 def typed(rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -67,13 +64,13 @@ def run_chunk(data_json: str, file: str, runs: tuple[int, ...]) -> list[dict[str
     model, robots = robots_from_scenarios(scenarios, names)
     afters = [expect_time(sc) for sc in scenarios]
     windows = tuple(sorted({*windows_of(scenarios), *afters}))
-    result = run_batch(model, robots, nthread=1, windows=windows,
-                       vectorise=not sweep.spec.exact)
+    batch = BatchRun(model, robots, nthread=1, windows=windows,
+                     vectorise=not sweep.spec.exact)
+    result = batch.run()
+    column = {robot: sim for sim, robot in enumerate(batch.order)}  # the accumulators'
     rows = []
     for k, (i, sc) in enumerate(zip(runs, scenarios, strict=True)):
         r = result[k]
-        w = r.windows.index(afters[k])
-        rms = r.rms_e[w]
         row: dict[str, Any] = dict(zip(sweep.keys, sweep.values(i), strict=True))
         row.update(
             run=i, controller=sc.controller.kind, status=r.status,
@@ -82,12 +79,6 @@ def run_chunk(data_json: str, file: str, runs: tuple[int, ...]) -> list[dict[str
                 for b in sc.expect.max_error),
             stop_time=_finite(r.stop_time) if r.status != "completed" else None,
             reason=r.reason or None,
-            rms_e_position=_finite(math.hypot(rms[0], rms[1])), rms_e_heading=_finite(rms[2]),
-            max_e=_finite(max(r.max_e[w])),
-            settling_1e2=_finite(r.settling[0]) if r.status == "completed" else None,
-            settling_1e3=_finite(r.settling[1]) if r.status == "completed" else None,
-            peak_V_asked=_finite(r.peak_V), peak_V_applied=_finite(r.peak_V_applied),
-            clipped_s=_finite(r.clipped_time), peak_I=_finite(r.peak_I),
-            energy_J=_finite(r.energy))
+            **online_values(Online(r, batch.metrics, column[k], afters[k])))
         rows.append(row)
     return rows

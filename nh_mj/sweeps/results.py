@@ -1,11 +1,14 @@
 """A sweep's results: ``results.parquet``, ``summary.json`` and pictures chosen by the axes.
 
+The error drawn is the declared metric ``max_e`` (:mod:`nh_mj.core.metric_set`: max_i
+|e_i| after the expect time), its label made from the declaration.
+
 - Two or more numeric grid axes: a map over the last two (e.g. the region of attraction
-  over the initial x and y), colour log10 of the final error, converged runs marked,
+  over the initial x and y), colour log10 of the error, converged runs marked,
   one panel per value of the other grid axes.
-- One numeric grid axis: the median final error along it with the spread (min to max)
+- One numeric grid axis: the median error along it with the spread (min to max)
   of the runs at each value.
-- Random draws: histograms of the final error, and the success rate with its 95 %
+- Random draws: histograms of the error, and the success rate with its 95 %
   Wilson confidence interval.
 """
 
@@ -23,10 +26,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from nh_mj.core.metric_set import BY_NAME
 from nh_mj.io.sweep_spec import Sweep
 
 RESULTS, SUMMARY = "results.parquet", "summary.json"
 _FLOOR = 1e-6  # errors below this are drawn at it (log colour scale)
+_ERROR = BY_NAME["max_e"]
+_ERROR_LABEL = f"{_ERROR.name}: {_ERROR.label} ({_ERROR.unit}), {_ERROR.window.text}"
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -99,7 +105,7 @@ def pictures(sweep: Sweep, table: pd.DataFrame, out_dir: Path) -> list[Path]:
 
 
 def _error(table: pd.DataFrame) -> np.ndarray:
-    e = table["max_e"].to_numpy(dtype=float, na_value=np.nan)
+    e = table[_ERROR.name].to_numpy(dtype=float, na_value=np.nan)
     e = np.where(table["status"].to_numpy() == "completed", e, np.nan)
     return np.log10(np.maximum(e, _FLOOR))
 
@@ -140,7 +146,7 @@ def _map(table: pd.DataFrame, kx: str, ky: str, others: list[str], title: str,
     fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=8,
                facecolor="0.55")
     fig.colorbar(sc, ax=axs, shrink=0.8,
-                 label="log10 max |e| after the expect time (completed runs)")
+                 label=f"log10 {_ERROR_LABEL} (completed runs)")
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -159,7 +165,7 @@ def _curve(table: pd.DataFrame, key: str, title: str, path: Path) -> Path:
         if spread:
             ax.fill_between(stats.index, stats["min"], stats["max"], alpha=0.2,
                             color=line.get_color())
-    ax.set(xlabel=key, ylabel="max |e| after the expect time (diverged: gap)", title=title)
+    ax.set(xlabel=key, ylabel=f"{_ERROR_LABEL} (diverged: gap)", title=title)
     ax.grid(True, alpha=0.3)
     fig.legend(loc="outside right upper", fontsize=8)
     fig.savefig(path, dpi=110)
@@ -179,14 +185,14 @@ def _histograms(table: pd.DataFrame, keys: list[str], title: str, path: Path) ->
                 label=(f"{kind}: {c['converged']}/{c['judged']} converged, 95 % CI "
                        "[{:.3f}, {:.3f}]".format(*c["success_rate_ci95"]) if c["judged"]
                        else f"{kind}: convergence {NOT_JUDGED}"))
-    ax.set(xlabel="log10 max |e| after the expect time", ylabel="runs")
+    ax.set(xlabel=f"log10 {_ERROR_LABEL}", ylabel="runs")
     ax.legend(fontsize=7)
     for ax in list(axs.flat)[n:]:
         ax.axis("off")
     for ax, key in zip(list(axs.flat)[1:n], keys, strict=True):
         for kind, g in table.groupby("controller", sort=True):
             ax.scatter(g[key], 10.0 ** _error(g), s=6, alpha=0.6, label=kind)
-        ax.set(xlabel=key, ylabel="max |e|", yscale="log")
+        ax.set(xlabel=key, ylabel=_ERROR.name, yscale="log")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

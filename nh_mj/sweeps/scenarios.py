@@ -5,9 +5,8 @@ and cannot be made per simulation (:func:`batch_key`): the model file, the motor
 Ka, KN, gear, the plugin or MuJoCo's built-in <dcmotor>), the physics timestep and the
 plant (mujoco). They may differ in what is: initial state,
 payload, wheel friction and damping, supply, controller (law, gains, rate, mismatch),
-reference, duration, sensor noise and abort bound. Disturbances are refused: a change of
-the model in the middle of a run acts one physics step late in the single run (dm_control
-applies it between ``mj_step1`` and ``mj_step2``), which ``mj_step`` cannot reproduce.
+reference, duration, sensor noise, abort bound and disturbances (each robot's own copy of
+the model fields they change, :mod:`nh_mj.sim.kernel`).
 
 The model is built as the single run builds each scenario's, with the payload body when
 any scenario has a payload (the others get a massless one).
@@ -23,7 +22,7 @@ from typing import Any
 import mujoco
 
 from nh_mj.io.sweep_spec import Sweep, SweepError
-from nh_mj.run.loop import sensors_of
+from nh_mj.run.loop import disturbances_of, sensors_of
 from nh_mj.run.resolve import model_path_of, resolve
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
 from nh_mj.sweeps.batch import BatchResult, Payload, RobotSpec
@@ -45,8 +44,7 @@ def _sensors(scenario: Any) -> Any:
 def batch_key(scenario: Any) -> tuple:
     """What the scenarios of one batch must share, being compiled into its one model: the
     plant, the model file, the motors (L, R, Ka, KN, gear, plugin or built-in) and the
-    physics timestep. Scenarios with equal keys can be robots of one batch (unless they
-    have disturbances, which no batch takes)."""
+    physics timestep. Scenarios with equal keys can be robots of one batch."""
     m = scenario.motors
     return (scenario.plant, scenario.robot.model, m.L, m.R, m.Ka, m.KN, m.gear,
             scenario.physics.timestep, m.model)
@@ -55,10 +53,6 @@ def batch_key(scenario: Any) -> tuple:
 _NOT_IN_A_BATCH = {
     "plant": "a batch runs the MuJoCo robot only (plant: mujoco); run plant 'ideal' with "
              "nh-mj run or nh-mj compare",
-    "disturbances": "not supported in a batch yet (a model change mid-run acts a physics "
-                    "step late in the single run's legacy step order, which mj_step cannot "
-                    "reproduce); remove them from the sweep's base, or run the scenario "
-                    "with nh-mj run",
 }
 
 
@@ -66,8 +60,6 @@ def batch_problem(scenario: Any) -> tuple[str, str] | None:
     """(key, problem) of what a batch cannot run in a scenario, or None."""
     if scenario.plant != "mujoco":
         return "plant", _NOT_IN_A_BATCH["plant"]
-    if scenario.disturbances:
-        return "disturbances", _NOT_IN_A_BATCH["disturbances"]
     return None
 
 
@@ -129,7 +121,7 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
             velocity=tuple(sc.initial_state.velocity), duration=sc.duration,
             substeps=sc.substeps, payload=payload, wheel_friction=sc.robot.wheel_friction,
             wheel_damping=sc.robot.wheel_damping, supply=setup.supply, sensors=_sensors(sc),
-            abort_error=sc.expect.abort_error))
+            abort_error=sc.expect.abort_error, events=disturbances_of(sc)))
     return model, robots
 
 

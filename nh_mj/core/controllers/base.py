@@ -6,6 +6,15 @@ of its own (:attr:`Controller.Options`). At every control step it maps a measure
 (t, q, v, I, ω) to the two terminal voltages and its declared diagnostics; the base class
 adds the common signals and returns the step's record (:meth:`Controller.step`).
 
+What the record's voltages mean, for every law: ``V`` is the law's *nominal ask*, the
+voltage its equations give before any bound; ``V_applied`` is what reaches the motors, the
+voltage the law sends clipped to the driver's supply. Most laws send what they ask (they
+return ``(V, diagnostics)``), so V_applied = clip(V, supply). A law that bounds its own
+output (fu2018_bounded's voltage window) returns ``(V, diagnostics, V_sent)``, the ask
+before its bound and what it sends, and V_applied = clip(V_sent, supply): its own bound is
+recorded as clipping, like the supply's (clipped time, peak |V| asked), not hidden in V.
+Whatever drives a plant with a law must send ``V_applied``, never V.
+
 Units: t s; q = (x, y, θ) of O (m, m, rad), θ = 0 facing +y (q̇ = (−v sin θ, v cos θ, ω));
 v = (v1, v2) forward speed (m/s) and yaw rate (rad/s); I armature currents (A); ω
 motor-shaft speeds (rad/s); voltages V.
@@ -142,13 +151,18 @@ class Controller(ABC):
 
     @abstractmethod
     def evaluate(self, t: float, q: Vec3, v: Vec2, current: Vec2,
-                 omega: Vec2) -> tuple[Vec2, tuple]:
-        """The voltages (V1, V2) and the diagnostics (in declared order) at time t for the
-        measured pose q, body velocity v, currents and motor-shaft speeds."""
+                 omega: Vec2) -> tuple[Vec2, tuple] | tuple[Vec2, tuple, Vec2]:
+        """The voltages (V1, V2) the law asks and the diagnostics (in declared order) at
+        time t for the measured pose q, body velocity v, currents and motor-shaft speeds.
+
+        A law that bounds its own output returns a third element, the voltages it sends:
+        the first is then its nominal ask, before that bound (module docstring)."""
 
     def step(self, t: float, q: Vec3, v: Vec2, current: Vec2, omega: Vec2) -> Any:
-        """Evaluate the law and return the step's record (common signals + diagnostics)."""
-        V, diagnostics = self.evaluate(t, q, v, current, omega)
+        """Evaluate the law and return the step's record (common signals + diagnostics):
+        V the nominal ask, V_applied what it sends clipped to the supply."""
+        V, diagnostics, *sent = self.evaluate(t, q, v, current, omega)
         qd = self.reference.sample(t).qd
-        return self.Record(t, q, qd, tracking_error(q, qd), V, clip(V, self.supply),
-                           current, omega, *diagnostics)
+        return self.Record(t, q, qd, tracking_error(q, qd), V,
+                           clip(sent[0] if sent else V, self.supply), current, omega,
+                           *diagnostics)

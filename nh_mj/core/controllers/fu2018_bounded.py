@@ -3,8 +3,9 @@
 The paper's law (48) has no notion of the driver's limits: from the paper's initial state
 it asks 17.6 V, and under a 12 V supply the clipped law never catches the reference. This
 law keeps the paper's three levels and their Lyapunov structure but bounds what each
-level asks, so that the voltage stays within the supply and the current within the
-driver's limit by construction (not by clipping the paper's output):
+level asks, so that what the kinematic and dynamic levels demand is feasible for the
+motors, and the voltage sent stays within the supply and the current within the driver's
+limit (not by clipping the paper's output):
 
 1. Kinematic level, in body velocities. The paper's u* of (24), (20) is, in terms of the
    forward speed v1 = u2 + x3 u1 and the yaw rate v2 = u1,
@@ -25,6 +26,10 @@ driver's limit by construction (not by clipping the paper's output):
 3. Actuator level: the paper's voltage (48) for the clamped I* (İ* by the complex step, as
    in :mod:`fu2018`), kept within the window of voltages that hold |V| ≤ supply and keep
    the next sampled current within the limit (:func:`~fu_bounds.voltage_window`).
+   :meth:`~FuBoundedController.evaluate` returns (48) as the law's ask (the record's V)
+   and the windowed voltage as what it sends (V_applied): the window is recorded as
+   clipping, and how often and how far it acts is measured, not assumed
+   (tools/bounded_clamp.py).
 
 The chained coordinates are taken about ``origin`` (default: the reference's centroid):
 the chained form, and the paper's law with it, is not translation invariant.
@@ -33,7 +38,7 @@ With lyapunov_radius none and nothing saturated, the law is the paper's (the sam
 rounding); with the default c = 2 m it differs only in N, by 1/√(1 + YᵀPY/c²). Along the
 motion V̇f = W(y, u*) − εᵀΓε − ζᵀΛζ + εᵀH ΔI* + ζᵀΔV, with W the kinematic level's V̇ at
 u = u* and the last two terms, zero unless a clamp acts, in the record
-(``saturation_power``).
+(``saturation_power``; ΔV = V_applied − V).
 """
 
 from __future__ import annotations
@@ -116,9 +121,9 @@ class FuBoundedController(FuController):
         Signal("wheel_demand", 2, "m/s", "rim speeds v1* ± E v2* of the demand (bounded by "
                "the supply)"),
         Signal("I_star_nominal", 2, "A", "I* (39) before the clamp", plot="I"),
-        Signal("V_nominal", 2, "V", "voltage (48) before the window", plot="V"),
-        Signal("saturation_power", 2, "W", "εᵀH(I* − I*nominal) and ζᵀ(V − V_nominal): "
-               "the terms the clamps add to V̇f", labels=("current", "voltage")),
+        Signal("saturation_power", 2, "W", "εᵀH(I* − I*nominal) and ζᵀ(V_applied − V) "
+               "(V: (48), V_applied: within the window): the terms the clamps add to V̇f",
+               labels=("current", "voltage")),
     )
 
     def __init__(self, context: ControllerContext, options: FuBoundedOptions | None = None,
@@ -161,7 +166,9 @@ class FuBoundedController(FuController):
         self.speed_lo = -min(o.speed_bound, min(r + v1d for r, v1d in room))
 
     def evaluate(self, t: float, q: tuple, v: tuple, current: tuple,
-                 omega: tuple) -> tuple[tuple[float, float], tuple]:
+                 omega: tuple) -> tuple[tuple[float, float], tuple, tuple[float, float]]:
+        """(48) for the clamped I* (the ask), the diagnostics, and (48) within the voltage
+        window (what the law sends)."""
         ref = self.reference.sample(t)
         th = q[2]
         I1, I2 = current
@@ -209,12 +216,12 @@ class FuBoundedController(FuController):
             ypy = lyap_Y / self.gains.gamma
             lyap_Y = 2.0 * self.gains.gamma * ypy / (math.sqrt(1.0 + ypy / (c * c)) + 1.0)
         lyap_zeta = 0.5 * (L1 * z1 * z1 + L2 * z2 * z2)
-        return (V1, V2), (
+        return (Vn1, Vn2), (
             real["x"], real["xd"], real["y"], real["u"], real["ud"], real["u_star"],
             (e1, e2), (Is1, Is2), (Isd1, Isd2), (z1, z2),
             (lyap_y1, lyap_Y, lyap_eps, lyap_zeta, lyap_y1 + lyap_Y + lyap_eps + lyap_zeta),
             real["corrections"], real["corrections_linear"], real["wheel_demand"],
-            (In1, In2), (Vn1, Vn2), (p_cur, p_volt))
+            (In1, In2), (p_cur, p_volt)), (V1, V2)
 
     def _window(self, Vn: float, i: int, omega: float, current: float) -> float:
         mp = self.plant.motors[i]
