@@ -136,6 +136,11 @@ def test_quick_study_covers_every_law_and_section(quick):
     verdicts = [r[3] for r in S.claims_rows(quick)]
     assert verdicts[:5] == ["not seen (MuJoCo: bounded at the contact floor, not zero)",
                             "not seen", "holds", "holds", "holds"]
+    _assert_claims_after_the_fifth(verdicts)
+
+
+def _assert_claims_after_the_fifth(verdicts: list[str]) -> None:
+    """The verdicts from the sixth claim on, the same in the quick study and the doc."""
     assert verdicts[5].startswith("holds for stage I")
     assert verdicts[6].startswith("not testable here")
     assert verdicts[7].startswith("holds: the actuator-level law is ahead at every L/R")
@@ -290,11 +295,7 @@ def test_committed_doc_verdicts_and_numbers():
     verdicts = [r[3] for r in claims]
     assert verdicts[:5] == ["holds (MuJoCo: bounded at the contact floor, not zero)",
                             "holds locally", "holds (sampled at 1 kHz)", "holds", "holds"]
-    assert verdicts[5].startswith("holds for stage I")
-    assert verdicts[6].startswith("not testable here")
-    assert verdicts[7].startswith("holds: the actuator-level law is ahead at every L/R")
-    assert verdicts[8:] == ["not claimed; see (c)", "not claimed; see (d)",
-                            "not claimed; see (b)", "not tested"]
+    _assert_claims_after_the_fifth(verdicts)
     data = yaml.safe_load(S.CIRCLE.read_text())
     data.pop("expect")
     data.update(duration=10.0, render={"enabled": False}, plant="ideal")

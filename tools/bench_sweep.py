@@ -82,7 +82,7 @@ def law_only(setup, n: int, calls: int = 200) -> dict[str, float]:
     robots, on the batch's readout of the robots at t = 0."""
     run = BatchRun(setup.model, robots(setup, n, 1.0), nthread=1)
     block = run.blocks[0]
-    qv, current, omega = run._read(block, block.rows)
+    qv, current, omega = run.io.truth(run.batch.state[block.rows].T[run.read_columns])
     law = block.law
 
     def work() -> None:

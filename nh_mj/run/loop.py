@@ -3,6 +3,7 @@ through dm_control (the law as the policy), calling back at every control step."
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -74,6 +75,10 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
 
     def guarded(step: Any) -> None:  # the kernel's stop rules, after the step's record
         on_step(step)
+        worst = max(abs(step.e[0]), abs(step.e[1]), abs(step.e[2]))
+        if worst <= bound[0] and math.isfinite(sum(step.V) + sum(step.V_applied) + sum(
+                step.q) + sum(step.I) + sum(step.omega)):
+            return  # nothing stop_reasons could flag: spare it the arrays of one robot
         e = np.array(step.e)[:, None]
         V = np.array([*step.V, *step.V_applied])[:, None]  # the ask and what is sent
         state = np.array([*step.q, *step.I, *step.omega])

@@ -46,15 +46,27 @@ from nh_mj.sim.build import DROP_BODY
 from nh_mj.sim.disturbances import Disturbance
 
 _OBJ = mujoco.mjtObj
-# the quaternion (w, x, y, z) = rows 3..6 of the stacked state: products x·y, w·z, x·x,
-# z·z, y·z, w·x, x·z, w·y, y·y; then xy − wz, xx + zz, yz + wx, xz − wy, xx + yy
-_QA, _QB = [4, 3, 4, 6, 5, 3, 4, 3, 5], [5, 6, 4, 6, 6, 4, 6, 5, 5]
-_SA, _SB = [0, 2, 4, 6, 2], [1, 3, 5, 7, 8]
-_SIGN = np.array([[-1.0], [1.0], [1.0], [-1.0], [1.0]])
-_AXES_TO, _AXES_FROM = [0, 2, 3, 4], [0, 2, 3, 2]
 STACK = 17
 """Rows of the stacked state: the free joint's qpos (x, y, z, w, qx, qy, qz) and qvel (6),
 the wheels' qvel (2), the armature currents (2)."""
+
+
+def _atan2(a: float, b: float) -> float:
+    return float(np.arctan2(a, b))
+
+
+def _heading_and_velocity(w, qx, qy, qz, vx, vy, vz, ax, ay, az, atan2):
+    """θ, v1, v2 of the free joint's unit quaternion (w, x, y, z) and its velocities
+    (world-frame linear, local-frame angular), as :func:`robot_model.chassis_axes` gives
+    the axes, for floats or rows of robots alike (one sequence of operations: the same
+    numbers either way). θ = atan2(−f_x, f_y), v1 = vel · f, v2 = r · ω with f the
+    forward axis and r the world-z row of the rotation."""
+    f0 = (qx * qy - w * qz) * 2.0
+    f1 = 1.0 - (qx * qx + qz * qz) * 2.0
+    f2 = (qy * qz + w * qx) * 2.0                            # also r1
+    r0 = (qx * qz - w * qy) * 2.0
+    r2 = 1.0 - (qx * qx + qy * qy) * 2.0
+    return atan2(-f0, f1), (vx * f0 + vy * f1) + vz * f2, (ax * r0 + ay * f2) + az * r2
 
 
 class RobotIO:
@@ -96,37 +108,28 @@ class RobotIO:
                         + [qvel0 + d for d in self.wheel_dofs]
                         + [cur0 + i for i in self.current_idx])
 
-    def stack(self, data: mujoco.MjData) -> np.ndarray:
-        """The stacked state (STACK, 1) of one robot's MjData."""
-        qa, va = self.qadr, self.vadr
-        current = getattr(data, self.current_field)
-        return np.concatenate((data.qpos[qa:qa + 7], data.qvel[va:va + 6],
-                               data.qvel[self.wheel_dofs], current[self.current_idx]))[:, None]
-
     def truth(self, S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(qv, current, omega) of stacked states S (STACK, n): qv (5, n) = (x, y, θ, v1,
         v2) with θ = atan2(−f_x, f_y) ∈ (−π, π] (f the chassis forward axis), v1 = vel·f,
         v2 = the world-z row of the rotation times the local angular velocity; currents
-        (2, n); motor-shaft speeds ω = gear · wheel speed (2, n).
+        (2, n); motor-shaft speeds ω = gear · wheel speed (2, n)."""
+        th, v1, v2 = _heading_and_velocity(*S[3:13], np.arctan2)
+        qv = np.stack((S[0], S[1], th, v1, v2))
+        return qv, np.array(S[15:17]), S[13:15] * self.gear_col
 
-        :func:`robot_model.chassis_axes` on stacked rows: the nine quaternion products,
-        then the five sums (a − b as a + (−b)), the same operations for every n."""
-        current, omega = S[15:17], S[13:15] * self.gear_col
-        n = S.shape[1]
-        qv = np.empty((5, n))
-        qv[:2] = S[:2]
-        prod = S[_QA] * S[_QB]
-        pair = prod[_SA] + prod[_SB] * _SIGN
-        pair *= 2.0
-        axes = np.empty((6, n))                             # f0, f1, f2, r0, r1 (= f2), r2
-        axes[_AXES_TO] = pair[_AXES_FROM]
-        np.subtract(1.0, pair[1], out=axes[1])
-        np.subtract(1.0, pair[4], out=axes[5])
-        np.arctan2(-axes[0], axes[1], out=qv[2])
-        terms = S[7:13] * axes                              # v·f, ω·r term by term
-        np.add(terms[0] + terms[1], terms[2], out=qv[3])
-        np.add(terms[3] + terms[4], terms[5], out=qv[4])
-        return qv, np.array(current), omega
+    def truth_of(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`truth` of one robot's MjData, (k, 1) arrays: the same operations on its
+        floats (elementwise IEEE arithmetic, and numpy's arctan2 element for element, are
+        the same for one robot as for one column of many), without the cost of numpy's
+        small-array calls."""
+        qa, va = self.qadr, self.vadr
+        x, y, _, *quat = data.qpos[qa:qa + 7].tolist()
+        th, v1, v2 = _heading_and_velocity(*quat, *data.qvel[va:va + 6].tolist(), _atan2)
+        (w1, w2), current = data.qvel[self.wheel_dofs].tolist(), getattr(
+            data, self.current_field)[self.current_idx]
+        g1, g2 = self.gear.tolist()
+        return (np.array([[x], [y], [th], [v1], [v2]]), current.reshape(2, 1),
+                np.array([[w1 * g1], [w2 * g2]]))
 
     def encoder_velocity(self, omega: np.ndarray) -> np.ndarray:
         """v = (v1, v2) (2, n) from motor-shaft speeds (2, n) by the no-slip kinematics."""

@@ -58,7 +58,7 @@ class DiffDrivePhysics(dm_mujoco.Physics):
         self.drive = Drive(lo[:, None], hi[:, None])
 
     def _truth(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self.io.truth(self.io.stack(self.data.ptr))
+        return self.io.truth_of(self.data.ptr)
 
     def pose(self) -> tuple[float, float, float]:
         """q = (x, y, θ) of O (m, m, rad), θ = atan2(−f_x, f_y) ∈ (−π, π] (θ = 0 faces +y)."""
