@@ -91,7 +91,6 @@ Std = Annotated[float, Field(ge=0.0, le=1e3)]
 """A noise standard deviation, 0 to 1e3 in its unit."""
 NonNeg = Annotated[float, Field(ge=0.0)]
 Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
 WORKSPACE = 1e4
 """|x|, |y| of every position, and the largest reference size (m): far beyond any floor a
 robot here drives on, and small enough that squares and sums of positions stay finite."""
@@ -99,13 +98,15 @@ Coord = Annotated[float, Field(ge=-WORKSPACE, le=WORKSPACE)]
 Size = Annotated[float, Field(ge=1e-3, le=WORKSPACE)]
 """A reference's radius or semi-axis (m), 1 mm to 10 km."""
 Point = tuple[Coord, Coord]
+Offset = tuple[Coord, Coord, Coord]
+"""A position in the chassis frame from O (m): a payload's, at rest or dropped."""
 Pose = tuple[Coord, Coord, Angle]
 
 
 class Payload(_Model):
     mass: NonNeg = Field(0.0, description="extra mass on the chassis (kg)")
-    offset: tuple[Coord, Coord, Coord] = Field(
-        (0.0, 0.0, 0.0), description="payload position in the chassis frame from O (m)")
+    offset: Offset = Field((0.0, 0.0, 0.0),
+                           description="payload position in the chassis frame from O (m)")
 
 
 class Robot(_Model):
@@ -287,7 +288,8 @@ class PayloadStep(_Model):
     kind: Literal["payload_step"]
     t: NonNeg = Field(description="s")
     mass: NonNeg = Field(description="kg added to the chassis")
-    offset: Vec3 = (0.0, 0.0, 0.0)
+    offset: Offset = Field((0.0, 0.0, 0.0), description="position in the chassis frame "
+                           "from O (m)")
 
 
 class FrictionChange(_Model):
