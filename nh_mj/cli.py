@@ -178,7 +178,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_controllers(args: argparse.Namespace) -> int:
     from nh_mj.core.controllers import DEFAULT_KIND, REGISTRY
-    from nh_mj.io.scenario import ScenarioError, load_plugins
+    from nh_mj.io.plugins import load_plugins
+    from nh_mj.io.scenario import ScenarioError
 
     try:
         load_plugins([str(Path(p).resolve()) for p in args.plugin], "--plugin")
@@ -389,7 +390,7 @@ def main(argv: list[str] | None = None) -> int:
     # them, so the log line would only repeat it
     logging.getLogger("absl").setLevel(logging.ERROR)
     if getattr(args, "no_plugins", False):
-        from nh_mj.io.scenario import NO_PLUGINS_ENV
+        from nh_mj.io.plugins import NO_PLUGINS_ENV
 
         os.environ[NO_PLUGINS_ENV] = "1"  # inherited by a sweep's local workers too
     try:

@@ -11,13 +11,11 @@ start of a chunk task also leaves ``started-<first run>-<pid>`` there.
 
 Why the wrap reaches the tasks: the driver submits ``run_chunk`` by reference (cloudpickle
 pickles a module's function as its module and name), so a worker that unpickles the task
-after the gate is installed gets the wrapper. Two ways to install it in the workers:
-
-- :class:`GatePlugin`, a Dask WorkerPlugin a test registers on its own cluster
-  (``client.register_plugin``); the scheduler gives it to every worker, a restarted one too;
-- as a Dask worker preload, for a cluster the test cannot reach (the one ``nh-mj sweep``
-  starts): ``DASK_DISTRIBUTED__WORKER__PRELOAD='["tests/sweep_gate.py"]'`` and the gate's
-  settings in ``NH_MJ_TEST_GATE`` (:func:`preload_env`); Dask calls :func:`dask_setup`.
+after the gate is installed gets the wrapper. It is installed as a Dask worker preload,
+in the workers ``nh-mj sweep`` starts and in ``dask worker`` processes alike:
+``DASK_DISTRIBUTED__WORKER__PRELOAD='["tests/sweep_gate.py"]'`` and the gate's settings in
+``NH_MJ_TEST_GATE`` (:func:`preload_env`); Dask calls :func:`dask_setup` (in a restarted
+worker too).
 
 ``once=True``: only a held chunk's first task blocks (it claims the marker with
 ``O_EXCL``), so the chunk's rerun, on whichever worker, goes through. A held task waits
@@ -32,8 +30,6 @@ import os
 import time
 from pathlib import Path
 from typing import Any
-
-from distributed import WorkerPlugin
 
 ENV = "NH_MJ_TEST_GATE"
 
@@ -75,18 +71,6 @@ def install(directory: str, held: list[int], once: bool, hold_s: float = 120.0) 
 
     gated.__wrapped__ = real  # type: ignore[attr-defined]
     chunk.run_chunk = gated
-
-
-class GatePlugin(WorkerPlugin):
-    """Installs the gate in every worker of the cluster it is registered on."""
-
-    name = "nh-mj-test-gate"
-
-    def __init__(self, directory: str, held: list[int], once: bool) -> None:
-        self.directory, self.held, self.once = directory, list(held), once
-
-    def setup(self, worker: Any) -> None:
-        install(self.directory, self.held, self.once)
 
 
 def preload_env(directory: Path, held: list[int], once: bool) -> dict[str, str]:

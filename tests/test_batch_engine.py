@@ -1,16 +1,17 @@
 """The batched closed loop (nh_mj.sweeps) against single runs of the same scenarios
 (``nh_mj.run.loop.run_closed_loop``, dm_control's Environment), one scenario per robot of
 one batch: initial pose and velocity, payload, wheel friction and damping, supply, sensor
-noise, model mismatch, a 500 Hz controller (2 substeps), another reference and another law
-(kanayama, through its scalar law), and each kind of disturbance.
+noise, model mismatch, a 500 Hz controller (2 substeps), another reference, the baseline
+laws kanayama (also with sensor noise) and jiang_nijmeijer, and each kind of disturbance.
 
 Trajectories. Both go through the closed-loop kernel (nh_mj.sim.kernel) and step with
 ``mj_step`` (dm_control's ``legacy_step = False``). With the scalar laws
 (``vectorise=False``) the batch evaluates each law as the single run does, so its records
-equal the single run's bit for bit, disturbances included. With the vectorised Fu law the
-arithmetic differs by ulps (numpy's fused complex multiply), which the contracting loop
-keeps at ulps: the records agree to 1e-9 (relative to max(1, |value|) in SI units) and so
-do the metrics.
+equal the single run's bit for bit, disturbances included. With the vectorised laws
+(FuBatch, WheelSpeedBatch) the arithmetic may differ by ulps (numpy's fused complex
+multiply in the Fu law's İ*, numpy's sin and cos where they are not libm's), which the
+contracting loop keeps at ulps: the records agree to 1e-9 (relative to max(1, |value|)
+in SI units) and so do the metrics.
 
 Metrics, against numpy on the single run's records (nh_mj.core.metrics): max |e|, peak
 |V| asked and applied, peak |I|, settling times (None for never) exactly; RMS and energy
@@ -59,12 +60,27 @@ CASES = {
     "ellipse": {"reference": {"kind": "ellipse", "a": 2.5, "b": 2.0, "rate": 1.0},
                 "initial_state": {"pose": [3.5, 0.0, 0.5]}},
     "kanayama": {"controller": {"kind": "kanayama"}},
+    "kanayama_noisy": {"controller": {"kind": "kanayama", "perfect_state": False},
+                       "sensor_noise": {"seed": 3, "pose": [0.002, 0.002, 0.002],
+                                        "motor_speed": 0.2, "current": 0.02}},
+    "jiang_nijmeijer": {"controller": {"kind": "jiang_nijmeijer"},
+                        "initial_state": {"pose": [3.0, 0.0, 4.0]}},
     "payload_step": {"disturbances": [{"kind": "payload_step", "t": 0.2, "mass": 3.0,
                                        "offset": [0.0, 0.1, 0.0]}]},
     "friction_change": {"disturbances": [{"kind": "friction_change", "t": 0.15,
                                           "friction": 0.3}]},
     "push": {"disturbances": [{"kind": "push", "t": 0.1, "force": [20.0, -10.0],
                                "duration": 0.05}]},
+    "realism": {"motors": {"current_limit": 15.0}, "realism": [
+        {"kind": "battery", "v_full": 48.0, "v_empty": 40.0, "r_internal": 0.3,
+         "capacity": 0.01},
+        {"kind": "driver", "r_on": 0.05, "dead_time": 1e-6},
+        {"kind": "latency", "steps": 2},
+        {"kind": "encoders", "cpr": 512, "window": 2},
+        {"kind": "current_sensor", "noise": 0.02, "seed": 5, "bits": 12, "full_scale": 30.0,
+         "cutoff": 300.0}]},
+    "realism_kanayama": {"controller": {"kind": "kanayama"}, "realism": [
+        {"kind": "encoders", "cpr": 256}, {"kind": "driver", "r_on": 0.1}]},
 }
 SAMPLE_TIMES = (0.0, 0.1, 0.35, 3.0)
 
@@ -232,6 +248,10 @@ def test_divergent_robots_stop_with_their_time_and_reason_and_the_others_go_on()
     setup = resolve(sc)
 
     class Wild:  # asks 1e30 V, which a 1e30 V supply lets through: MuJoCo's qacc blows up
+        @classmethod
+        def vectorised_form(cls) -> None:  # a stand-in for a scalar Controller
+            return None
+
         def step(self, t, q, v, current, omega):
             return type("R", (), {"V": (1e30, -1e30), "V_applied": (1e30, -1e30),
                                   "e": (0.0, 0.0, 0.0)})()

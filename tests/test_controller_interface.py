@@ -3,6 +3,7 @@ brought by a plugin file, and logs of nh-mj 0.1 read back as fu2018 records."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -24,7 +25,6 @@ from nh_mj.io.mcap_log import read_steps, stored_signals
 from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
 from nh_mj.run.loop import run_closed_loop
 from nh_mj.run.resolve import resolve
-from nh_mj.sim.disturbances import DISTURBANCES
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
@@ -87,19 +87,6 @@ def test_torque_law_is_the_static_inversion_of_the_same_desired_current():
             assert b.V[i] == pytest.approx(motors[i].R * a.I_star[i] + motors[i].Ka * om[i],
                                            rel=1e-13, abs=1e-12)
         assert b.e == a.e and b.qd == a.qd
-
-
-def test_disturbance_table_matches_the_schema():
-    """Every disturbance kind the schema accepts has its class, and no class is unreachable."""
-    from nh_mj.io.scenario import Disturbance
-
-    union = Disturbance.__origin__.__args__ if hasattr(Disturbance, "__origin__") else ()
-    kinds = {m.model_fields["kind"].annotation.__args__[0] for m in union}
-    assert kinds == set(DISTURBANCES)
-    for model in union:
-        kind = model.model_fields["kind"].annotation.__args__[0]
-        fields = set(model.model_fields) - {"kind"}
-        assert fields == set(DISTURBANCES[kind].__dataclass_fields__), kind
 
 
 def test_legacy_log_reads_back_as_the_same_fu2018_records():
@@ -167,3 +154,48 @@ def test_a_users_law_is_one_file_run_by_run_and_compare(tmp_path):
     bad.write_text(yaml.safe_dump(data))
     res = _nh_mj("validate", str(bad))
     assert res.returncode == 2 and "plugins[0]: no file" in res.stderr
+
+
+@pytest.fixture
+def own_registry():
+    """The law registry and the imported plug-ins as they were, afterwards: a plug-in
+    loaded in this process must not change what other tests see (their schema, their
+    messages' lists of laws)."""
+    laws, modules = dict(REGISTRY), set(sys.modules)
+    yield
+    REGISTRY.clear(), REGISTRY.update(laws)
+    for name in set(sys.modules) - modules:
+        if name.startswith("nh_mj_plugin_"):
+            del sys.modules[name]
+
+
+def test_a_users_vectorised_form_runs_a_sweep_as_its_scalar_law_does(own_registry):
+    """The example's optional ``batch_form``: a batch of lookahead robots (different
+    gains, poses, one stopping early) run vectorised equals the same batch run robot by
+    robot through the scalar law. Both call one function on floats or on arrays; numpy's
+    sin/cos may differ from the C library's by an ulp (2.2e-16 relative), and the loop is
+    contracting over these 0.5 s, so every number agrees to 1e-12 of its scale."""
+    from nh_mj.sweeps.batch import BatchRun, RobotSpec, run_batch
+
+    scenario = EXAMPLES / "lookahead_circle.yaml"
+    data = yaml.safe_load(scenario.read_text())
+    data["plugins"] = [str(EXAMPLES / "lookahead_law.py")]
+    setups = []
+    for b, k in ((0.2, 2.0), (0.3, 1.0), (0.1, 4.0)):
+        data["controller"]["lookahead"] = {"b": b, "k": k}
+        setups.append(resolve(parse_scenario(data, str(scenario))))
+    law = type(setups[0].controller)
+    assert getattr(law.vectorised_form(), "__name__", None) == "LookaheadBatch"
+    robots = [RobotSpec(s.controller, pose=(3.0 - 0.2 * i, 0.1 * i, 0.5),
+                        duration=0.3 if i == 2 else 0.5) for i, s in enumerate(setups)]
+    assert BatchRun(setups[0].model, robots).blocks[0].vectorised
+    fast = run_batch(setups[0].model, robots, sample_times=(0.1, 0.25))
+    slow = run_batch(setups[0].model, robots, vectorise=False, sample_times=(0.1, 0.25))
+    for a, b in zip(fast.robots, slow.robots, strict=True):
+        assert (a.status, a.records) == (b.status, b.records)
+        for x, y in ((a.last, b.last), *zip(a.samples, b.samples, strict=True),
+                     (a.rms_e, b.rms_e), ((a.peak_V, a.energy), (b.peak_V, b.energy))):
+            x, y = (np.hstack([np.ravel(v) for v in dataclasses.astuple(z)])
+                    if dataclasses.is_dataclass(z) else np.asarray(z, float) for z in (x, y))
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * max(1.0, np.abs(y).max()))
+    assert fast.robots[2].records < fast.robots[0].records  # the early stop was exercised

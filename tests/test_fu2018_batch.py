@@ -23,7 +23,7 @@ import pytest
 
 from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.fu2018 import FuController, FuOptions
-from nh_mj.core.fu2018_batch import FuBatch, is_fu_controller
+from nh_mj.core.fu2018_batch import FuBatch
 from nh_mj.core.params import MotorParams, PlantParams
 from nh_mj.core.reference import Ellipse, make_reference
 from nh_mj.io.lmi_cache import cached_design
@@ -140,18 +140,8 @@ def test_equal_references_are_sampled_once_and_give_the_same_voltages(controller
         np.testing.assert_array_equal(out.V[i], one.V[0])
 
 
-def test_refuses_other_laws_and_wrong_shapes(controllers):
-    from nh_mj.core.controllers.fu2018_torque import FuTorqueController
-
-    class Variant(FuController):
-        pass
-
-    assert not is_fu_controller(object.__new__(FuTorqueController))
-    assert not is_fu_controller(object.__new__(Variant))  # a subclass may change the law
-    with pytest.raises(TypeError, match="not a FuController"):
-        FuBatch([controllers[0], object.__new__(Variant)])
-    with pytest.raises(ValueError, match="at least one"):
-        FuBatch([])
+def test_refuses_wrong_shapes(controllers):
+    """(Other laws and subclasses: tests/test_batch_forms.py.)"""
     q, v, current, omega = _states(2, seed=0)
     with pytest.raises(ValueError, match=r"q must have shape \(3, 3\)"):
         FuBatch(controllers[:3]).evaluate(0.0, q, v, current, omega)

@@ -9,6 +9,7 @@ import pytest
 from nh_mj.core.params import MotorParams
 from nh_mj.sim import robot_model as rm
 from nh_mj.sim.build import RobotBuild, build_model
+from nh_mj.sim.kernel import RobotIO
 
 
 @pytest.fixture(scope="module")
@@ -65,13 +66,26 @@ def test_plant_params_match_mass_matrix(model: mujoco.MjModel) -> None:
 
 
 def test_pose_and_velocity_readout(model: mujoco.MjModel) -> None:
+    """The kernel's readout (θ from the quaternion, v1 and v2 from the free joint's
+    velocities) gives back a pose and a velocity set by an independent map (the
+    quaternion of a yaw, the velocity map of the no-slip kinematics); 1e-12 is a few ulps
+    of the O(1) values."""
     data = mujoco.MjData(model)
     place(model, data, 3.0, 0.5, 2.5)
-    np.testing.assert_allclose(rm.pose(model, data), [3.0, 0.5, 2.5], atol=1e-12)
-    assert rm.pose(model, data, theta_ref=2.5 + 4 * np.pi)[2] == pytest.approx(2.5 + 4 * np.pi)
     data.qvel[:] = velocity_map(model, 2.5) @ [1.5, -0.3]
-    np.testing.assert_allclose(rm.body_velocity(model, data), [1.5, -0.3], atol=1e-12)
+    qv, _, _ = RobotIO(model).truth_of(data)
+    np.testing.assert_allclose(qv[:, 0], [3.0, 0.5, 2.5, 1.5, -0.3], atol=1e-12)
     assert abs(rm.lateral_velocity(model, data)) < 1e-12
+
+
+def _pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """q = (x, y, θ) of O (m, m, rad), by the kernel's readout."""
+    return RobotIO(model).truth_of(data)[0][:3, 0]
+
+
+def _velocity(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """v = (v1, v2) (m/s, rad/s), by the kernel's readout."""
+    return RobotIO(model).truth_of(data)[0][3:, 0]
 
 
 def motor_speed_balance(model: mujoco.MjModel, V: float) -> float:
@@ -95,8 +109,8 @@ def test_equal_voltages_roll_straight(damped_model: mujoco.MjModel) -> None:
     place(model, data, 3.0, 0.0, theta)
     run(model, data, np.array([V, V]), 3.0)  # 15 electromechanical time constants
     predicted = rm.wheel_radius(model) * motor_speed_balance(model, V)
-    v = rm.body_velocity(model, data)
-    q = rm.pose(model, data)
+    v = _velocity(model, data)
+    q = _pose(model, data)
     # the rolling radius is P less half the contact penetration (6 µm): 1e-4 relative
     assert v[0] == pytest.approx(predicted, rel=3e-4)
     assert abs(v[1]) < 1e-6
@@ -120,10 +134,10 @@ def test_opposite_voltages_turn_in_place(damped_model: mujoco.MjModel) -> None:
     run(model, data, np.array([V, -V]), 3.0)
     P, E = rm.wheel_radius(model), rm.half_axle(model)
     predicted = P * motor_speed_balance(model, V) / E  # wheel 1 forward: counter-clockwise
-    v = rm.body_velocity(model, data)
+    v = _velocity(model, data)
     assert v[1] == pytest.approx(predicted, rel=3e-4)
     assert abs(v[0]) < 1e-6
-    assert np.hypot(*rm.pose(model, data)[:2]) < 1e-4  # O stays put
+    assert np.hypot(*_pose(model, data)[:2]) < 1e-4  # O stays put
 
 
 def test_wheels_neither_slip_nor_creep_on_the_circle(model: mujoco.MjModel) -> None:
@@ -153,12 +167,12 @@ def test_wheels_neither_slip_nor_creep_on_the_circle(model: mujoco.MjModel) -> N
                         + motor.Ka * n * w)
         mujoco.mj_step(model, data)
         if data.time > ramp + 0.5:  # on the circle
-            v = rm.body_velocity(model, data)
+            v = _velocity(model, data)
             wheel = r.wheel_radius * rm.wheel_speeds(model, data)
             lateral.append(rm.lateral_velocity(model, data))
             E = r.half_axle
             slip.append((wheel - np.array([v[0] + E * v[1], v[0] - E * v[1]])) / wheel)
-    v = rm.body_velocity(model, data)
+    v = _velocity(model, data)
     np.testing.assert_allclose(v, v_end, rtol=1e-3)
     # What limits it: MuJoCo's contact velocity constraint is a damper, a_ref = −B·v_slip/dmax,
     # and omits the centripetal J̇·q̇ term, so on a turn the contact lags sideways at

@@ -156,3 +156,36 @@ def test_noisy_observation_is_the_true_state_plus_seeded_gaussian_draws():
     # the draws are what the scenario asks: sample std within 4 standard errors (n = 400)
     std = np.std(residuals, axis=0)
     assert std == pytest.approx(STD["pose"], rel=4 / math.sqrt(2 * 400))
+
+
+def test_the_ideal_plant_measures_through_the_same_sensors():
+    """plant: ideal with perfect_state false: the law sees q + σ_q z, the encoders' v of
+    ω̂ = ω + σ_ω z, I + σ_I z, drawn as on MuJoCo. Without noise its records equal the
+    perfect-state run's to rounding (the ideal plant's encoders invert its own wheel
+    kinematics: ~1e-15 relative per step, kept small by the contracting loop: 1e-9);
+    with noise the law's pose is the truth plus the first draw of the seeded generator at
+    t = 0 exactly, a rerun is identical bit for bit, and another seed differs."""
+    from nh_mj.run.loop import run_closed_loop
+
+    data = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
+    data.update(plant="ideal", duration=0.3, render={"enabled": False})
+
+    def records(**extra) -> list:
+        steps: list = []
+        run_closed_loop(resolve(parse_scenario({**data, **extra}, "ideal.yaml")),
+                        steps.append)
+        return steps
+
+    perfect = records()
+    quiet = records(controller={"perfect_state": False})
+    for a, b in zip(perfect, quiet, strict=True):
+        np.testing.assert_allclose(b.V, a.V, rtol=0, atol=1e-9 * max(1.0, np.abs(a.V).max()))
+    noise = {"seed": 3, "pose": [0.01, 0.01, 0.01], "motor_speed": 0.5, "current": 0.05}
+    noisy = records(controller={"perfect_state": False}, sensor_noise=noise)
+    z = np.random.default_rng(3).standard_normal(9)
+    np.testing.assert_array_equal(noisy[0].q, np.array(data["initial_state"]["pose"])
+                                  + 0.01 * z[:3])
+    assert [s.V for s in records(controller={"perfect_state": False},
+                                 sensor_noise=noise)] == [s.V for s in noisy]
+    other = records(controller={"perfect_state": False}, sensor_noise={**noise, "seed": 4})
+    assert other[5].V != noisy[5].V

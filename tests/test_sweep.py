@@ -14,14 +14,13 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from sweep_gate import GatePlugin, blocked, preload_env, wait_for
+from sweep_gate import blocked, preload_env, wait_for
 
 import nh_mj
 from nh_mj.core.metric_set import METRIC_NAMES, METRICS
@@ -366,50 +365,67 @@ def test_local_cluster_binds_to_loopback(monkeypatch):
         local.close()
 
 
-def test_a_killed_worker_loses_nothing(tmp_path, serial):
-    """Two workers; the one running chunk 1 (runs 4..7) is killed (SIGKILL) mid-chunk,
-    at a known place: a gate (tests/sweep_gate.py, a Dask WorkerPlugin) holds the first
-    task of that chunk until the test, which polls for the gate's marker, kills it. The
-    scheduler saw the worker die while it processed that task (its remove-worker event),
-    the chunk ran a second time in another process, and the table equals the serial one.
-    Nothing here depends on timing: the poll only waits, with a timeout as a guard."""
-    from dask.distributed import Client, LocalCluster
+def _dask(*args: str, env: dict[str, str] | None = None,
+          log: Path | None = None) -> subprocess.Popen:
+    """A ``dask`` command of this environment (its own process group, killed whole)."""
+    out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 (closed with it)
+    return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *args],
+                            stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+                            env={**os.environ, **(env or {})})
 
-    gate = tmp_path / "gate"
+
+def test_a_real_cluster_runs_the_sweep_and_a_killed_worker_loses_nothing(tmp_path, serial):
+    """What docs/sweeps.md tells a user: ``dask scheduler`` and two ``dask worker``
+    processes (on 127.0.0.1 here), then ``nh-mj sweep --scheduler``. The worker running
+    chunk 1 (runs 4..7) is killed (SIGKILL) mid-chunk, at a known place: a gate
+    (tests/sweep_gate.py, which each worker loads as a Dask preload) holds the first task
+    of that chunk until the test, which polls for the gate's marker, kills it. The
+    scheduler saw that worker die while it processed the task (its remove-worker event),
+    the chunk ran a second time in another process, and results.parquet equals the
+    serial (in-process, one chunk after another) table. Nothing here depends on timing:
+    the polls only wait, with a timeout as a guard against a hang."""
+    from dask.distributed import Client
+
+    gate, address_file = tmp_path / "gate", tmp_path / "scheduler.json"
     gate.mkdir()
-    local = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                         host="127.0.0.1", dashboard_address=None,
-                         worker_dashboard_address=None)
-    result: dict[str, object] = {}
-
-    def sweep() -> None:
-        try:
-            result["table"] = run_sweep(parse_sweep(copy.deepcopy(SMALL), "small.yaml"),
-                                        tmp_path / "k", scheduler=local.scheduler_address)
-        except BaseException as exc:  # re-raised in the test's thread
-            result["error"] = exc
-
+    procs = [_dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                   "--scheduler-file", str(address_file), log=tmp_path / "scheduler.log")]
     try:
-        with Client(local.scheduler_address) as client:
-            client.register_plugin(GatePlugin(str(gate), held=[4], once=True))
-            thread = threading.Thread(target=sweep)
-            thread.start()
-            held = wait_for(lambda: blocked(gate).get(4), "chunk 1 to reach the gate")
+        wait_for(address_file.is_file, "the scheduler's address file")
+        address = wait_for(lambda: json.loads(address_file.read_text() or "{}").get("address"),
+                           "the scheduler's address")
+        assert address.startswith("tcp://127.0.0.1:")
+        env = preload_env(gate, held=[4], once=True)
+        procs += [_dask("worker", address, "--nthreads", "1", "--host", "127.0.0.1",
+                        "--no-dashboard", "--name", f"w{i}", env=env,
+                        log=tmp_path / f"worker{i}.log") for i in range(2)]
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(2, timeout=120)
+            workers = client.scheduler_info()["workers"]
+            assert all(a.startswith("tcp://127.0.0.1:") for a in workers)
+            sweep = subprocess.Popen(
+                [sys.executable, "-m", "nh_mj.cli", "sweep", str(_write(tmp_path, SMALL)),
+                 "--scheduler", address, "--out", str(tmp_path / "k"), "--quiet"],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            held = wait_for(lambda: sweep.poll() is not None or blocked(gate).get(4),
+                            "chunk 1 to reach the gate")
+            assert sweep.poll() is None, sweep.stdout.read()
             os.kill(held["pid"], signal.SIGKILL)
-            thread.join(timeout=240)
-            assert not thread.is_alive(), "the sweep did not finish after the kill"
+            output, _ = sweep.communicate(timeout=240)
+            assert sweep.returncode == 0, output
             events = [msg for _, msg in client.get_events("all")
                       if msg.get("action") == "remove-worker"
                       and msg.get("worker") == held["worker"]]
     finally:
-        local.close()
-    if "error" in result:
-        raise result["error"]
+        for proc in reversed(procs):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=60)
     assert events and not events[0]["expected"], events
     assert held["key"] in events[0]["processing-tasks"]
     starts = [p.name for p in gate.glob("started-4-*")]
     assert len(starts) == 2 and f"started-4-{held['pid']}" in starts, starts
-    pd.testing.assert_frame_equal(result["table"], serial)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "k" / "results.parquet"), serial)
 
 
 def test_resume_skips_the_chunks_already_done(tmp_path, serial, monkeypatch):

@@ -9,6 +9,16 @@ reference; a parameter equal in all of them is kept as one Python float (broadca
 reference is sampled once per distinct reference (by equality) and time, and broadcast
 when all robots track the same one.
 
+Pieces: :class:`FuLevelsBatch` stacks the parameters of the kinematic and dynamic levels
+and evaluates them in pieces on (k, n) rows (the complex-step state, about an origin if
+the law has one; the reference pushed along its motion; the chained state (12) and its
+errors; the paper's virtual controls (24), (20); PY and the gradient term N; the dynamic
+level (39); the tracking error); :class:`FuActuatorBatch` adds the voltage law (48) with
+the resistances and back-EMF constants as arguments; :class:`FuBatch` composes them into
+the paper's law. The forms of fu2018_bounded, fu2018_torque and fu2018_adaptive
+(modules fu2018_bounded_batch, fu2018_torque_batch, fu2018_adaptive_batch) are composed
+from the same pieces.
+
 Arithmetic (pure numpy, no MuJoCo): the complex step runs in numpy complex128 on the
 same expressions in the same order as the scalar law (pairs of them stacked as rows of
 (2, n) arrays where the law has the same operation twice). The results agree with it to
@@ -33,9 +43,8 @@ is some 80 µs.
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,20 +55,6 @@ _PLUS_MINUS = np.array([[1.0], [-1.0]])
 _TWO_PI = 2.0 * math.pi
 
 Param = float | np.ndarray
-
-
-@functools.cache
-def fu_controller_types() -> tuple[type, ...]:
-    """The scalar Fu controller classes this module vectorises; subclasses are not
-    included: they may change the law."""
-    from nh_mj.core.controllers.fu2018 import FuController  # (imported when needed)
-
-    return (FuController,)
-
-
-def is_fu_controller(controller: Any) -> bool:
-    """True if ``controller`` is exactly a scalar FuController (vectorisable here)."""
-    return type(controller) in fu_controller_types()
 
 
 @dataclass(frozen=True)
@@ -126,28 +121,39 @@ def _pairs(d: Any) -> Any:
     return d
 
 
-class _References:
-    """The distinct references of N controllers and, per robot, which one it tracks."""
+def reference_row(sample: Any) -> tuple[float, ...]:
+    """(x1d, x2d, x3d, ẋ1d, ẋ2d, ẋ3d, u1d, u2d, u̇1d, u̇2d, ü1d, ü2d, xd, yd, θd) of a
+    reference sample: its chained quantities and its pose."""
+    return (*sample.xd, *sample.xd_dot, *sample.ud, *sample.ud_dot, *sample.ud_ddot,
+            *sample.qd)
 
-    def __init__(self, references: Sequence[Any]) -> None:
+
+def _sample_row(reference: Any, t: float) -> tuple[float, ...]:
+    return reference_row(reference.sample(t))
+
+
+class _References:
+    """The distinct references of N controllers and, per robot, which one it tracks.
+
+    ``keys``: per robot, what its row depends on (its reference, or a reference and an
+    origin), compared by equality; ``row(key, t)``: the 15 values of
+    :func:`reference_row` for a key at t."""
+
+    def __init__(self, keys: Sequence[Any],
+                 row: Callable[[Any, float], tuple[float, ...]] = _sample_row) -> None:
         distinct: list[Any] = []
         index = []
-        for ref in references:
+        for key in keys:
             for k, known in enumerate(distinct):
-                if ref is known or ref == known:
+                if key is known or key == known:
                     index.append(k)
                     break
             else:
                 index.append(len(distinct))
-                distinct.append(ref)
+                distinct.append(key)
         self.distinct = distinct
         self.index = np.array(index, dtype=np.intp)
-
-    @staticmethod
-    def _row(sample: Any) -> tuple[float, ...]:
-        xd, xdd, ud, udd, uddd, qd = (sample.xd, sample.xd_dot, sample.ud, sample.ud_dot,
-                                      sample.ud_ddot, sample.qd)
-        return (*xd, *xdd, *ud, *udd, *uddd, *qd)
+        self.row = row
 
     def columns(self, t: float | np.ndarray) -> tuple[Any, ...]:
         """(x1d, x2d, x3d, ẋ1d, ẋ2d, ẋ3d, u1d, u2d, u̇1d, u̇2d, ü1d, ü2d, xd, yd, θd) at t:
@@ -155,41 +161,81 @@ class _References:
         if isinstance(t, float | int) or np.ndim(t) == 0 or np.all(t == np.ravel(t)[0]):
             t0 = float(t) if isinstance(t, float | int) else float(np.ravel(t)[0])
             if len(self.distinct) == 1:
-                return self._row(self.distinct[0].sample(t0))
-            rows = np.array([self._row(ref.sample(t0)) for ref in self.distinct])
+                return self.row(self.distinct[0], t0)
+            rows = np.array([self.row(key, t0) for key in self.distinct])
             return tuple(np.take(rows.T, self.index, axis=1))
         cache: dict[tuple[int, float], tuple[float, ...]] = {}
         rows = []
         for k, ti in zip(self.index.tolist(), np.asarray(t, dtype=float).tolist(), strict=True):
-            key = (k, ti)
-            if key not in cache:
-                cache[key] = self._row(self.distinct[k].sample(ti))
-            rows.append(cache[key])
+            if (k, ti) not in cache:
+                cache[k, ti] = self.row(self.distinct[k], ti)
+            rows.append(cache[k, ti])
         return tuple(np.array(rows).T.copy())
 
 
-class FuBatch:
-    """The Fu law for N robots, stacked from N scalar FuController instances.
+def _col2(a: Param, b: Param, dtype: type = np.float64) -> np.ndarray:
+    """A pair of parameters as rows: a (2, 1) column when both are shared, else (2, n)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.ascontiguousarray(np.vstack(np.broadcast_arrays(a, b)), dtype=dtype)
+    return np.array([[a], [b]], dtype=dtype)
 
-    ``evaluate(t, q, v, current, omega)`` takes t (s, a float or one per robot), q (N, 3)
-    = (x, y, θ), v (N, 2) = (v1, v2), current (N, 2) (A), omega (N, 2) motor-shaft speeds
-    (rad/s), and returns a :class:`BatchStep`. Stateless, as the scalar law.
+
+def _cx(a: Param) -> Any:
+    """A per-robot parameter row as complex128 (numpy would cast it at every call)."""
+    return a.astype(np.complex128) if isinstance(a, np.ndarray) else a
+
+
+def heading_wrap_rows(th: np.ndarray, th_d: Param) -> tuple[np.ndarray, np.ndarray]:
+    """(θ − θd, the multiple of 2π removed from it) (rad), as fu_levels.heading_wrap
+    (``np.rint`` rounds half to even as ``round``)."""
+    dth = th - th_d
+    return dth, _TWO_PI * np.rint(dth / _TWO_PI)
+
+
+class FuLevelsBatch:
+    """The kinematic and dynamic levels of the Fu family (:class:`~nh_mj.core.controllers.
+    fu_levels.FuLevels`) for N robots: their parameters, stacked from N scalar controllers
+    of one law, and the pieces of the levels on (k, n) rows, from which each law's form is
+    composed (this class is no law's form itself). The reference of each robot is its
+    ``_reference_key``, sampled by ``_reference_row``.
+
+    Stateless (a stateful form overrides :meth:`reset` and :meth:`select`).
     """
 
     def __init__(self, controllers: Sequence[Any]) -> None:
-        if not controllers:
-            raise ValueError("FuBatch needs at least one controller")
-        for c in controllers:
-            if not is_fu_controller(c):
-                raise TypeError(f"{type(c).__name__} is not a FuController (the vectorised "
-                                "law is the Fu law's only)")
-        self.n = len(controllers)
-        self.controllers = tuple(controllers)
-        cs = self.controllers
+        # (imported here: the scalar law's module imports this one to declare it)
+        from nh_mj.core.controllers.base import batch_controllers
 
-        def col(get: Any) -> Param:
-            return _stack([get(c) for c in cs])
+        self.controllers = batch_controllers(type(self), controllers)
+        self.n = len(self.controllers)
+        self._stack_parameters()
+        self._references = _References([self._reference_key(c) for c in self.controllers],
+                                       self._reference_row)
+        self._prepare()
 
+    @staticmethod
+    def _reference_key(controller: Any) -> Any:
+        return controller.reference
+
+    _reference_row = staticmethod(_sample_row)
+
+    def _param(self, get: Callable[[Any], float]) -> Param:
+        """``get`` of every controller: one float when equal in all, else an (n,) row."""
+        return _stack([get(c) for c in self.controllers])
+
+    def _param_pair(self, get: Callable[[Any, int], float]) -> np.ndarray:
+        """A per-motor parameter ``get(controller, i)`` as (2, 1) or (2, n) rows."""
+        return _col2(self._param(lambda c: get(c, 0)), self._param(lambda c: get(c, 1)))
+
+    def _check_rows(self, qv: np.ndarray, current: np.ndarray, omega: np.ndarray) -> None:
+        """ValueError unless qv is (5, n) and current, omega (2, n)."""
+        for name, a, rows in (("qv", qv, 5), ("current", current, 2), ("omega", omega, 2)):
+            if a.shape != (rows, self.n):
+                raise ValueError(f"{name} must have shape ({rows}, {self.n}), got {a.shape}")
+
+    def _stack_parameters(self) -> None:
+        """The levels' parameters, as the scalar controllers hold them."""
+        col = self._param
         self.k1 = col(lambda c: c.gains.k1)
         self.gamma = col(lambda c: c.gains.gamma)
         self.m, self.I0 = col(lambda c: c._m), col(lambda c: c._I0)
@@ -203,58 +249,259 @@ class FuBatch:
         self.G00 = col(lambda c: c.Gamma[0][0])
         self.G01 = col(lambda c: c.Gamma[0][1])
         self.G11 = col(lambda c: c.Gamma[1][1])
-        self.Lam1, self.Lam2 = col(lambda c: c.Lambda[0]), col(lambda c: c.Lambda[1])
         self.supply = col(lambda c: c.supply)
-        self._references = _References([c.reference for c in cs])
-        self._prepare()
 
     def _prepare(self) -> None:
         """Derived constants, as the scalar law computes them, in the layouts the
         evaluation uses: pairs of parameters stacked as (2, 1) columns (shared) or (2, n)
-        rows (per robot), complex128 where they multiply complex arrays (numpy would cast
-        them at every call), the per-robot scalars as (n,) rows."""
+        rows (per robot), complex128 where they multiply complex arrays, the per-robot
+        scalars as (n,) rows."""
         self._two_gam = 2.0 * self.gamma
         self._Pm = self.P * self.m
         self._PI0 = self.P * self.I0
         self._k = self.P / (2.0 * self.E)
-
-        def cx(a: Param) -> Any:
-            return a.astype(np.complex128) if isinstance(a, np.ndarray) else a
-
-        def col2(a: Param, b: Param, dtype: type = np.float64) -> np.ndarray:
-            if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-                return np.ascontiguousarray(np.vstack(np.broadcast_arrays(a, b)), dtype=dtype)
-            return np.array([[a], [b]], dtype=dtype)
-
-        self._one_E = col2(1.0, self.E)               # v̇ rows: 1·(τ1 + τ2), E·(τ1 − τ2)
-        self._Pm_PI0 = col2(self._Pm, self._PI0)
+        self._one_E = _col2(1.0, self.E)              # v̇ rows: 1·(τ1 + τ2), E·(τ1 − τ2)
+        self._Pm_PI0 = _col2(self._Pm, self._PI0)
         self._mh_h = np.array([[-_H], [_H]])          # −h s, h c
         c = np.complex128
-        self._ck1, self._cK0, self._cK1 = cx(self.k1), cx(self.K0), cx(self.K1)
+        self._ck1, self._cK0, self._cK1 = _cx(self.k1), _cx(self.K0), _cx(self.K1)
         self._cm, self._cI0, self._ctwo_gam, self._ck = (
-            cx(self.m), cx(self.I0), cx(self._two_gam), cx(self._k))
-        self._Kc = col2(self.K0, self.K1, c)          # K Y = K0 y2 + K1 y3
-        self._Pa = col2(self.P00, self.P01, c)        # P Y = Pa y2 + Pb y3
-        self._Pb = col2(self.P01, self.P11, c)
-        self._Ga = col2(self.G00, self.G01, c)        # Γ ε = Ga ε1 + Gb ε2
-        self._Gb = col2(self.G01, self.G11, c)
-        self._Ec = col2(self.E, -self.E, c)           # x3 − E, x3 + E
-        self._bcol = col2(self.b1, self.b2)
+            _cx(self.m), _cx(self.I0), _cx(self._two_gam), _cx(self._k))
+        self._Kc = _col2(self.K0, self.K1, c)         # K Y = K0 y2 + K1 y3
+        self._Pa = _col2(self.P00, self.P01, c)       # P Y = Pa y2 + Pb y3
+        self._Pb = _col2(self.P01, self.P11, c)
+        self._Ga = _col2(self.G00, self.G01, c)       # Γ ε = Ga ε1 + Gb ε2
+        self._Gb = _col2(self.G01, self.G11, c)
+        self._Ec = _col2(self.E, -self.E, c)          # x3 − E, x3 + E
+        self._bcol = _col2(self.b1, self.b2)
         self._bdiv = _pairs(self._bcol)
-        self._E2 = col2(self.E, -self.E)              # x3 + E (motor 1), x3 − E (motor 2)
-        self._neg_b = -self._bcol
-        self._L = col2(self.L1, self.L2)
-        self._R = col2(self.R1, self.R2)
-        self._Ka = col2(self.Ka1, self.Ka2)
-        self._Lam = col2(self.Lam1, self.Lam2)
-        self._sup = col2(self.supply, self.supply)
+        self._L = _col2(self.L1, self.L2)
+        self._R = _col2(self.R1, self.R2)
+        self._Ka = _col2(self.Ka1, self.Ka2)
+        self._sup = _col2(self.supply, self.supply)
 
     @property
     def nbytes(self) -> int:
-        """Bytes of the per-robot parameter arrays (parameters shared by all: 0)."""
-        return sum(v.nbytes for v in vars(self).values()
-                   if isinstance(v, np.ndarray) and v.ndim and v.shape[-1] == self.n
-                   and self.n > 1)
+        """Bytes of the per-robot parameter (and state) arrays (shared parameters: 0)."""
+        from nh_mj.core.controllers.base import per_robot_nbytes
+
+        return per_robot_nbytes(self.n, vars(self))
+
+    def reset(self) -> None:
+        """Nothing to restart: the law is stateless."""
+
+    def select(self, keep: np.ndarray) -> FuLevelsBatch:
+        """The law of the robots at column indices ``keep``."""
+        return type(self)([self.controllers[i] for i in np.asarray(keep).tolist()])
+
+    # ---- the pieces, on rows (k, n); complex for the complex step ----------------------
+
+    def _complex_state(self, qv: np.ndarray, current: np.ndarray, step: bool = True,
+                       origin: np.ndarray | None = None) -> tuple[np.ndarray, Any]:
+        """FuLevels.complex_step_state on rows: Z (7, n) complex = (x − ox, y − oy, θ, v1,
+        v2, sin θ, cos θ) of the measured qv (5, n) (m, rad, m/s, rad/s), pushed by i·h
+        along the motion (q̇ = (−v1 sin θ, v1 cos θ, v2), v̇ from the model at the measured
+        currents (2, n)), and v̇ (2, n) (m/s², rad/s²). ``step`` False: the real state
+        (imaginary parts 0, v̇ None), as a law without İ* evaluates its levels;
+        ``origin`` (2, 1) or (2, n): that of the chained coordinates (m), else 0."""
+        n = self.n
+        th, v1 = qv[2], qv[3]
+        # The complex inputs, rows of Z: X, Y, θ (= x1), V1, V2 (= u1), sin θ, cos θ.
+        Z = np.empty((7, n), np.complex128)
+        Zr, Zi = Z.real, Z.imag
+        Zr[:5] = qv
+        if origin is not None:
+            Zr[0:2] -= origin
+        np.sin(th, out=Zr[5])
+        np.cos(th, out=Zr[6])
+        if not step:
+            Zi[:] = 0.0
+            return Z, None
+        # Direction of the complex step: q̇ = R(q) v, v̇ from the model at the current I,
+        # (v̇1, v̇2) = ((τ1 + τ2) / (P m), E (τ1 − τ2) / (P I0)), τ = b I, as rows.
+        tau = self._bcol * current
+        vdot = tau[1] * _PLUS_MINUS
+        vdot += tau[0]
+        vdot *= self._one_E
+        vdot /= self._Pm_PI0
+        np.multiply(self._mh_h, Zr[5:7], out=Zi[0:2])
+        Zi[0:2] *= v1                                 # (−h s v1, h c v1)
+        hv2 = np.multiply(qv[4], _H, out=Zi[2])       # h v2
+        np.multiply(vdot, _H, out=Zi[3:5])            # h v̇
+        np.multiply(Zr[5:7][::-1], hv2, out=Zi[5:7])
+        np.negative(Zi[6], out=Zi[6])
+        # rows 5, 6 are cmath.sin/cos(θ + i h v2) = s + i h v2 c, c − i h v2 s
+        return Z, vdot
+
+    @staticmethod
+    def _complex_reference(cols: tuple[Any, ...], step: bool = True) -> tuple[Any, ...]:
+        """(x1d, x2d, x3d, u1d, u2d, u̇1d, u̇2d) of :meth:`_References.columns`, pushed by
+        i·h along the reference (floats or (n,) rows; the values alone if not ``step``)."""
+        (x1d, x2d, x3d, x1dd, x2dd, x3dd, u1d, u2d, u1dd, u2dd, u1ddd, u2ddd) = cols[:12]
+        if not step:
+            return x1d, x2d, x3d, u1d, u2d, u1dd, u2dd
+        h = _H
+        return (_cplx(x1d, h * x1dd), _cplx(x2d, h * x2dd), _cplx(x3d, h * x3dd),
+                _cplx(u1d, h * u1dd), _cplx(u2d, h * u2dd),
+                _cplx(u1dd, h * u1ddd), _cplx(u2dd, h * u2ddd))
+
+    def _chained(self, Z: np.ndarray, x1d: Any, x2d: Any, x3d: Any, u1d: Any, u2d: Any,
+                 wrap: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The chained state (12) and its errors: X23 = (x2, x3) (2, n), u2 = v1 − x3 u1,
+        y1 = x1 − x1d − wrap, Y23 = (y2, y3) (2, n), and ẏ = (y1, y2, y3) rates at the
+        measured state (u1 − u1d, u2 − u2d, x2 u1 − x2d u1d)."""
+        x1, V1, u1 = Z[2], Z[3], Z[4]
+        XY, SC = Z[0:2], Z[5:7]
+        XS_YC = XY * SC
+        XC_YS = XY * SC[::-1]
+        X23 = np.empty((2, self.n), Z.dtype)
+        x2 = np.subtract(XS_YC[1], XS_YC[0], out=X23[0])     # −x s + y c
+        x3 = np.add(XC_YS[0], XC_YS[1], out=X23[1])          # x c + y s
+        u2 = V1 - x3 * u1
+        y1 = x1 - x1d - wrap
+        Y23 = X23 - _rows(x2d, x3d)
+        rates = (u1 - u1d, u2 - u2d, x2 * u1 - x2d * u1d)
+        return X23, u2, y1, Y23, rates
+
+    def _virtual_controls(self, u1: np.ndarray, Y23: np.ndarray, y1: np.ndarray,
+                          rates: tuple[np.ndarray, ...], u1d: Any, u2d: Any, udd0: Any,
+                          udd1: Any) -> tuple[np.ndarray, ...]:
+        """The paper's kinematic level (24), (20): u1*, u2* and their derivatives at the
+        measured state. Returns (u1*, u2*, u̇1*, u̇2*)."""
+        k1 = self._ck1
+        y1dot, y2dot, y3dot = rates
+        u1s = u1d - k1 * y1
+        KY = self._Kc * Y23
+        u2s = u2d + KY[0] + KY[1]
+        u1s_dot = udd0 - k1 * y1dot
+        u2s_dot = udd1 + self._cK0 * y2dot + self._cK1 * y3dot
+        return u1s, u2s, u1s_dot, u2s_dot
+
+    def _PY(self, Y23: np.ndarray) -> np.ndarray:
+        """P Y = (P00 y2 + P01 y3, P01 y2 + P11 y3) (2, n)."""
+        return self._Pa * Y23[0] + self._Pb * Y23[1]
+
+    @staticmethod
+    def _gradient_term(two_gam: Any, PY: np.ndarray, x2: np.ndarray,
+                       y1: np.ndarray) -> np.ndarray:
+        """N of (38) as rows (N2, N1) = (2γ PY0, y1 + 2γ PY1 x2), for 2γ a float or a row
+        (a complex one where the law scales γ)."""
+        N = two_gam * PY                             # (N2, 2γ PY1), then (N2, N1)
+        np.multiply(N[1], x2, out=N[1])
+        np.add(N[1], y1, out=N[1])                   # N1 = y1 + 2γ PY1 x2
+        return N
+
+    def _dynamic_level(self, X23: np.ndarray, u1: np.ndarray, u1s: Any, e1: np.ndarray,
+                       e2: np.ndarray, u1s_dot: Any, u2s_dot: Any,
+                       N: np.ndarray) -> np.ndarray:
+        """FuLevels.dynamic_level on rows: the desired currents (I*1, I*2) (2, n) (A) of
+        R2ᵀ B2 KN I* = −Γε − N + R2ᵀC2 u* + D3 u̇* (39), for N as rows (N2, N1)."""
+        m = self._cm
+        x2, x3 = X23
+        R = self._Ga * e1 + self._Gb * e2            # Γ ε
+        np.negative(R, out=R)
+        R -= N[::-1]                                 # −Γε − N
+        cu = m * u1 * x2 * u1s
+        D = np.empty((2, self.n), X23.dtype)
+        D01 = np.multiply(m, x3, out=D[1])
+        np.multiply(D01, x3, out=D[0])
+        D[0] += self._cI0                            # D3 = (m x3² + I0, m x3)
+        R[0] += cu * x3
+        R[1] += cu
+        R += D * u1s_dot
+        R[0] += D01 * u2s_dot
+        R[1] += m * u2s_dot                          # (r1, r2)
+        r1, r2 = R
+        M = x3 - self._Ec
+        M *= r2                                      # ((x3 − E) r2, (x3 + E) r2)
+        inner = np.empty((2, self.n), X23.dtype)
+        np.subtract(r1, M[0], out=inner[0])
+        np.subtract(M[1], r1, out=inner[1])
+        inner *= self._ck
+        return _div_real(inner, self._bdiv)          # (I*1, I*2) = k (…) / b
+
+    def _desired_current(self, cols: tuple[Any, ...], qv: np.ndarray, current: np.ndarray,
+                         step: bool = True) -> tuple[np.ndarray, ...]:
+        """FuLevels.desired_current on rows, from the reference's columns and the measured
+        qv (5, n), currents (2, n): (x3, ε1, ε2) (n,) and I* (2, n), complex (the complex
+        step, İ* = Im I*/h, or real parts only if not ``step``), and the heading's
+        θ − x1d and wrap (n,) (rad)."""
+        Z, _ = self._complex_state(qv, current, step)
+        x1d, x2d, x3d, u1d, u2d, udd0, udd1 = self._complex_reference(cols, step)
+        dth, wrap = heading_wrap_rows(qv[2], cols[0])
+        X23, u2, y1, Y23, rates = self._chained(Z, x1d, x2d, x3d, u1d, u2d, wrap)
+        u1 = Z[4]
+        u1s, u2s, u1s_dot, u2s_dot = self._virtual_controls(u1, Y23, y1, rates, u1d, u2d,
+                                                            udd0, udd1)
+        e1, e2 = u1 - u1s, u2 - u2s
+        PY = self._PY(Y23)
+        N = self._gradient_term(self._ctwo_gam, PY, X23[0], y1)
+        Is = self._dynamic_level(X23, u1, u1s, e1, e2, u1s_dot, u2s_dot, N)
+        return X23[1], e1, e2, Is, dth, wrap
+
+    def _tracking_error(self, qv: np.ndarray, cols: tuple[Any, ...], dth: np.ndarray,
+                        wrap: np.ndarray) -> np.ndarray:
+        """e = q − qd (3, n) (m, m, rad), θ − θd less the nearest multiple of 2π, as
+        signals.tracking_error; ``dth``, ``wrap`` of θ − x1d (the same when θd is x1d, as
+        for both curves)."""
+        qd0, qd1, qd2 = cols[12:15]
+        e = np.empty((3, self.n))
+        np.subtract(qv[0], qd0, out=e[0])
+        np.subtract(qv[1], qd1, out=e[1])
+        if isinstance(qd2, np.ndarray) or qd2 != cols[0]:
+            dth, wrap = heading_wrap_rows(qv[2], qd2)
+        np.subtract(dth, wrap, out=e[2])
+        return e
+
+
+class FuActuatorBatch(FuLevelsBatch):
+    """The levels and the paper's actuator level (48), for the laws that end in it (not a
+    law's form itself)."""
+
+    def _stack_parameters(self) -> None:
+        super()._stack_parameters()
+        self.Lam1 = self._param(lambda c: c.Lambda[0])
+        self.Lam2 = self._param(lambda c: c.Lambda[1])
+
+    def _prepare(self) -> None:
+        super()._prepare()
+        self._E2 = _col2(self.E, -self.E)             # x3 + E (motor 1), x3 − E (motor 2)
+        self._neg_b = -self._bcol
+        self._Lam = _col2(self.Lam1, self.Lam2)
+
+    def _voltage(self, x3: np.ndarray, e1: np.ndarray, e2: np.ndarray, Is: np.ndarray,
+                 Isd: np.ndarray, current: np.ndarray, omega: np.ndarray, R: np.ndarray,
+                 Ka: np.ndarray) -> np.ndarray:
+        """The voltage law (48) (2, n) (V), V = −(R2ᵀB2KN)ᵀ ε + L İ* + R I + Ka ω − Λ ζ,
+        ζ = I − I*, from the real x3, ε (n,), I*, İ* (2, n) (A, A/s), the measured
+        currents and motor-shaft speeds (2, n) and R, Ka (2, 1) or (2, n) (Ω, V·s/rad)."""
+        A = x3 + self._E2
+        A *= e1
+        A += e2
+        A *= self._neg_b
+        A /= self.P
+        A += self._L * Isd
+        A += R * current
+        A += Ka * omega
+        A -= self._Lam * (current - Is)
+        return A
+
+
+class FuBatch(FuActuatorBatch):
+    """The Fu law for N robots, stacked from N scalar FuController instances.
+
+    ``evaluate(t, q, v, current, omega)`` takes t (s, a float or one per robot), q (N, 3)
+    = (x, y, θ), v (N, 2) = (v1, v2), current (N, 2) (A), omega (N, 2) motor-shaft speeds
+    (rad/s), and returns a :class:`BatchStep`. Stateless, as the scalar law.
+    """
+
+    def evaluate_batch(self, t: float, qv: np.ndarray, current: np.ndarray,
+                       omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:class:`~nh_mj.core.controllers.base.BatchLaw`'s step: (V asked, V sent, e)
+        as (2, n), (2, n), (3, n) rows; the Fu law sends what it asks."""
+        out = self.evaluate_rows(t, qv, current, omega)
+        V = out.V.T
+        return V, V, out.e.T
 
     def evaluate(self, t: float | np.ndarray, q: np.ndarray, v: np.ndarray,
                  current: np.ndarray, omega: np.ndarray) -> BatchStep:
@@ -275,106 +522,18 @@ class FuBatch:
         """:meth:`evaluate` on rows, what the batch engine reads: qv (5, n) = (x, y, θ,
         v1, v2), currents and motor-shaft speeds (2, n). The results are the same arrays,
         as (n, k) views of (k, n) rows (``.T`` gives the rows back)."""
-        (x1d_, x2d_, x3d_, x1dd, x2dd, x3dd, u1d_, u2d_, u1dd, u2dd, u1ddd, u2ddd,
-         qd0, qd1, qd2) = self._references.columns(t)
-        h, n = _H, self.n
-        x, y, th, v1, _ = qv
-        # The complex inputs, rows of Z: X, Y, θ (= x1), V1, V2 (= u1), sin θ, cos θ.
-        Z = np.empty((7, n), np.complex128)
-        Zr, Zi = Z.real, Z.imag
-        Zr[:5] = qv
-        np.sin(th, out=Zr[5])
-        np.cos(th, out=Zr[6])
-        # Direction of the complex step: q̇ = R(q) v, v̇ from the model at the current I,
-        # (v̇1, v̇2) = ((τ1 + τ2) / (P m), E (τ1 − τ2) / (P I0)), τ = b I, as rows.
-        IT = current
-        tau = self._bcol * IT
-        vdot = tau[1] * _PLUS_MINUS
-        vdot += tau[0]
-        vdot *= self._one_E
-        vdot /= self._Pm_PI0
-        dth = th - x1d_
-        wrap = _TWO_PI * np.rint(dth / _TWO_PI)
-        np.multiply(self._mh_h, Zr[5:7], out=Zi[0:2])
-        Zi[0:2] *= v1                                 # (−h s v1, h c v1)
-        hv2 = np.multiply(qv[4], h, out=Zi[2])        # h v2
-        np.multiply(vdot, h, out=Zi[3:5])             # h v̇
-        np.multiply(Zr[5:7][::-1], hv2, out=Zi[5:7])
-        np.negative(Zi[6], out=Zi[6])
-        # rows 5, 6 are cmath.sin/cos(θ + i h v2) = s + i h v2 c, c − i h v2 s
-        x1d = _cplx(x1d_, h * x1dd)
-        x2d, x3d = _cplx(x2d_, h * x2dd), _cplx(x3d_, h * x3dd)
-        u1d, u2d = _cplx(u1d_, h * u1dd), _cplx(u2d_, h * u2dd)
-        udd0, udd1 = _cplx(u1dd, h * u1ddd), _cplx(u2dd, h * u2ddd)
-        # --- the desired current I* (39), in complex arithmetic (FuLevels.desired_current)
-        k1, m = self._ck1, self._cm
-        x1, V1, u1 = Z[2], Z[3], Z[4]
-        XY, SC = Z[0:2], Z[5:7]
-        XS_YC = XY * SC
-        XC_YS = XY * SC[::-1]
-        X23 = np.empty((2, n), np.complex128)
-        x2 = np.subtract(XS_YC[1], XS_YC[0], out=X23[0])     # −x s + y c
-        x3 = np.add(XC_YS[0], XC_YS[1], out=X23[1])          # x c + y s
-        u2 = V1 - x3 * u1
-        y1 = x1 - x1d - wrap
-        Y23 = X23 - _rows(x2d, x3d)
-        y2, y3 = Y23
-        u1s = u1d - k1 * y1
-        KY = self._Kc * Y23
-        u2s = u2d + KY[0] + KY[1]
-        e1, e2 = u1 - u1s, u2 - u2s
-        y2dot, y3dot = u2 - u2d, x2 * u1 - x2d * u1d
-        u1s_dot = udd0 - k1 * (u1 - u1d)
-        u2s_dot = udd1 + self._cK0 * y2dot + self._cK1 * y3dot
-        PY = self._Pa * y2 + self._Pb * y3           # (P00 y2 + P01 y3, P01 y2 + P11 y3)
-        N = self._ctwo_gam * PY                      # (N2, 2γ PY1), then (N2, N1)
-        np.multiply(N[1], x2, out=N[1])
-        np.add(N[1], y1, out=N[1])                   # N1 = y1 + 2γ PY1 x2
-        R = self._Ga * e1 + self._Gb * e2            # Γ ε
-        np.negative(R, out=R)
-        R -= N[::-1]                                 # −Γε − N
-        cu = m * u1 * x2 * u1s
-        D = np.empty((2, n), np.complex128)
-        D01 = np.multiply(m, x3, out=D[1])
-        np.multiply(D01, x3, out=D[0])
-        D[0] += self._cI0                            # D3 = (m x3² + I0, m x3)
-        R[0] += cu * x3
-        R[1] += cu
-        R += D * u1s_dot
-        R[0] += D01 * u2s_dot
-        R[1] += m * u2s_dot                          # (r1, r2)
-        r1, r2 = R
-        M = x3 - self._Ec
-        M *= r2                                      # ((x3 − E) r2, (x3 + E) r2)
-        inner = np.empty((2, n), np.complex128)
-        np.subtract(r1, M[0], out=inner[0])
-        np.subtract(M[1], r1, out=inner[1])
-        inner *= self._ck
-        Is = _div_real(inner, self._bdiv)            # (I*1, I*2) = k (…) / b
-        # --- the voltage law (48): V = −(R2ᵀB2KN)ᵀ ε + L İ* + R I + Ka ω − Λ ζ
+        cols = self._references.columns(t)
+        x3, e1, e2, Is, dth, wrap = self._desired_current(cols, qv, current)
         Isr = Is.real
-        Isd = Is.imag / h
-        A = x3.real + self._E2
-        A *= e1.real
-        A += e2.real
-        A *= self._neg_b
-        A /= self.P
-        A += self._L * Isd
-        A += self._R * IT
-        A += self._Ka * omega
-        A -= self._Lam * (IT - Isr)
-        e = np.empty((3, n))
-        np.subtract(x, qd0, out=e[0])
-        np.subtract(y, qd1, out=e[1])
-        if isinstance(qd2, np.ndarray) or qd2 != x1d_:  # θd is x1d for both curves
-            dth = th - qd2
-            wrap = _TWO_PI * np.rint(dth / _TWO_PI)
-        np.subtract(dth, wrap, out=e[2])          # θ − θd wrapped, as tracking_error
+        Isd = Is.imag / _H
+        A = self._voltage(x3.real, e1.real, e2.real, Isr, Isd, current, omega, self._R,
+                          self._Ka)
+        e = self._tracking_error(qv, cols, dth, wrap)
         return BatchStep(V=A.T, e=e.T, I_star=Isr.T, I_star_dot=Isd.T, supply=self._sup)
 
 
 def _rows(a: Any, b: Any) -> np.ndarray:
-    """(a, b) stacked as rows: (2, 1) for Python complex numbers, (2, n) for arrays."""
+    """(a, b) stacked as rows: (2, 1) for Python numbers, (2, n) for arrays."""
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.vstack(np.broadcast_arrays(a, b))
     return np.array([[a], [b]])

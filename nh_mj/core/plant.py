@@ -54,14 +54,22 @@ class IdealPlant:
         """What reaches the motors of what the law asks: clipped to ±supply."""
         return Drive(np.full((2, 1), -self.supply), np.full((2, 1), self.supply))
 
+    def encoder_velocity(self, omega: np.ndarray) -> np.ndarray:
+        """v = (v1, v2) (2, n) of motor-shaft speeds (2, n): what wheel encoders give, the
+        inverse of :meth:`motor_speed` (the ideal plant's wheels never slip)."""
+        r = self.params.robot
+        m1, m2 = self.params.motors
+        w1, w2 = omega[0] / m1.gear, omega[1] / m2.gear
+        P, E = r.wheel_radius, r.half_axle
+        return np.array([P * (w1 + w2) / 2.0, P * (w1 - w2) / (2.0 * E)])
+
     def rhs(self, s: np.ndarray, V: tuple[float, float]) -> np.ndarray:
-        """ṡ at state s under terminal voltages V (clipped to the supply)."""
+        """ṡ at state s under the terminal voltages V (V), what :meth:`drive` let through."""
         r = self.params.robot
         m1, m2 = self.params.motors
         _, _, th, v1, v2, I1, I2 = s
         w1, w2 = self.motor_speed((v1, v2))
-        Vc1 = min(max(V[0], -self.supply), self.supply)
-        Vc2 = min(max(V[1], -self.supply), self.supply)
+        Vc1, Vc2 = V
         P, E = r.wheel_radius, r.half_axle
         tau1, tau2 = m1.gear * m1.KN * I1, m2.gear * m2.KN * I2
         return np.array([
@@ -127,12 +135,13 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
     states = np.empty((n + 1, 7))
     s = np.array(s0, dtype=float)
     controller.reset()
+    drive = plant.drive()  # what reaches the motors: the supply's clip, once
     if control_rate is None:
         if controller.stateful:
             raise ValueError(f"{controller.kind} integrates an internal state: it runs "
                              "sampled (control_rate), not continuously")
         def f(t: float, y: np.ndarray) -> np.ndarray:
-            return plant.rhs(y, _measure(plant, controller, t, y).V_applied)
+            return plant.rhs(y, drive.applied_one(_measure(plant, controller, t, y).V_applied))
 
         sol = solve_ivp(f, (0.0, times[-1]), s, method="DOP853", t_eval=times,
                         rtol=rtol, atol=atol)
@@ -143,7 +152,6 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
             steps.append(_measure(plant, controller, t, sol.y[:, k]))
         _check(states[-1], times[-1])
         return ClosedLoopRun(steps=steps, states=states)
-    drive = plant.drive()
     for k, t in enumerate(times):
         _check(s, t)
         step = _measure(plant, controller, t, s, sensing)
@@ -154,7 +162,7 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
         if k == n:
             break
         # what the law sends (its own bound included), through the drive
-        held = tuple(drive.applied(np.array(step.V_applied)[:, None])[:, 0].tolist())
+        held = drive.applied_one(step.V_applied)
         sol = solve_ivp(lambda _t, y, V=held: plant.rhs(y, V), (t, times[k + 1]), s,
                         method="DOP853", rtol=rtol, atol=atol)
         if not sol.success:

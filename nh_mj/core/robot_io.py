@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -102,20 +103,40 @@ class Drive:
     def __init__(self, lo: np.ndarray, hi: np.ndarray) -> None:
         self.lo, self.hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)  # (2, n)
 
+    @cached_property
+    def _one(self) -> tuple[list[float], list[float]]:
+        # a one-robot drive's (lo1, lo2), (hi1, hi2) as floats, made at the first use
+        (lo,), (hi,) = self.lo.T.tolist(), self.hi.T.tolist()
+        return lo, hi
+
     def applied(self, V: np.ndarray, cols: Any = slice(None)) -> np.ndarray:
         """The voltages (2, n) that reach the motors of the robots ``cols``."""
         return np.minimum(np.maximum(V, self.lo[:, cols]), self.hi[:, cols])
 
+    def applied_one(self, V: Sequence[float]) -> tuple[float, float]:
+        """:meth:`applied` for a drive of one robot, on its two voltages as floats: the
+        same clip, without numpy's cost on (2, 1) arrays at every step of a single run.
+        ``max(v, lo)`` keeps a NaN v, as np.maximum does, and so does ``min``."""
+        (lo1, lo2), (hi1, hi2) = self._one
+        v1, v2 = np.asarray(V, float).tolist()  # floats: numpy scalars compare slowly
+        return min(max(v1, lo1), hi1), min(max(v2, lo2), hi2)
 
-def stop_reasons(t: float, worst: np.ndarray, abort: np.ndarray, V: np.ndarray,
-                 state_finite: np.ndarray) -> list[tuple[int, str]]:
+
+def stop_reasons(t: float, worst: np.ndarray, abort: np.ndarray,
+                 voltages: Sequence[np.ndarray], state: np.ndarray) -> list[tuple[int, str]]:
     """(column, reason) of the robots that diverged at control time t (s): a non-finite
-    state or voltage, or max_i |e_i| (``worst``) past their ``abort`` bound (NaN too).
-    The step's record is kept first, as every runner keeps it."""
-    bad = ~(worst <= abort)
-    nonfinite = ~np.isfinite(V).all(axis=0) | ~state_finite
+    state (k, n) or voltage (``voltages``, each (2, n): the ask, what is sent), or
+    max_i |e_i| (``worst``) past their ``abort`` bound (NaN too). The step's record is
+    kept first, as every runner keeps it."""
+    ok = worst <= abort
+    if ok.all() and np.isfinite(state).all() and all(np.isfinite(V).all() for V in voltages):
+        return []  # the common step, at the cost of whole-array tests, not per column
+    state_finite = np.isfinite(state).all(axis=0)
+    nonfinite = ~state_finite
+    for V in voltages:
+        nonfinite |= ~np.isfinite(V).all(axis=0)
     out = []
-    for i in np.flatnonzero(bad | nonfinite):
+    for i in np.flatnonzero(~ok | nonfinite):
         if nonfinite[i] or not np.isfinite(worst[i]):
             what = "state" if not state_finite[i] else "voltage"
             out.append((int(i), f"non-finite {what} at t = {t:.3f} s"))

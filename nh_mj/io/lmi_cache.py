@@ -10,6 +10,7 @@ overwritten.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -29,9 +30,14 @@ def cache_dir() -> Path:
     return Path(root) / "lmi"
 
 
+@functools.cache
+def _cvxpy_version() -> str:
+    return importlib.metadata.version("cvxpy")  # reads the installed metadata: once
+
+
 def _key(n: int, D: float, T: float, options: LMIOptions) -> str:
     key = {"v": _VERSION, "n": n, "D": float(D).hex(), "T": float(T).hex(),
-           "opt": asdict(options), "cvxpy": importlib.metadata.version("cvxpy"),
+           "opt": asdict(options), "cvxpy": _cvxpy_version(),
            "forms": [*lmi.FORMULATIONS, lmi.SCALED_W_FLOOR]}
     if options.auto:  # the design then also depends on how α is chosen
         key["auto"] = [lmi.AUTO_ALPHA_CAP, lmi.AUTO_ALPHA_FRACTION, lmi.AUTO_ALPHA_TOL,
@@ -49,13 +55,23 @@ def _from_json(d: dict) -> LMIDesign:
     return LMIDesign(**d)
 
 
+_READ: dict[Path, tuple[tuple[int, int], LMIDesign]] = {}
+"""Entries read and verified in this process, by path, with the file's (mtime, size) then:
+a sweep builds hundreds of laws with one design; a file changed since is read again."""
+
+
 def cached_design(n: int, D: float, T: float, options: LMIOptions) -> LMIDesign:
     """The design of :func:`nh_mj.core.lmi.design_gain`, from the disk cache when there."""
     path = cache_dir() / f"{_key(n, D, T, options)}.json"
     if path.is_file():
+        stamp = path.stat()
+        seen = _READ.get(path)
+        if seen is not None and seen[0] == (stamp.st_mtime_ns, stamp.st_size):
+            return seen[1]  # this very file was read and verified in this process
         try:
             design = _from_json(json.loads(path.read_text()))
             verify(design)
+            _READ[path] = ((stamp.st_mtime_ns, stamp.st_size), design)
             return design
         except (ValueError, KeyError, TypeError, LMIInfeasibleError):
             pass  # corrupt, stale or wrong: solve again and overwrite it

@@ -32,27 +32,24 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from nh_mj.io.scenario import (
     Scenario,
     ScenarioError,
-    _first_problem,
     parse_scenario,
     read_yaml,
     scenario_model,
     scenario_path,
 )
+from nh_mj.io.schema_errors import first_problem
+from nh_mj.io.schema_types import SchemaModel
 
 MAX_RUNS_WITHOUT_YES = 100_000
 """A sweep with more runs than this needs --yes (a typo in num can ask for 10⁹ runs)."""
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class Axis(_Model):
+class Axis(SchemaModel):
     """One swept field and its values: exactly one of linspace, values, uniform, normal,
     loguniform (the last three with draws)."""
 
@@ -102,13 +99,13 @@ class Axis(_Model):
         return np.exp(rng.uniform(math.log(low), math.log(high), size=self.draws)).tolist()
 
 
-class LogRuns(_Model):
+class LogRuns(SchemaModel):
     """Which runs also write a full MCAP log (``--log-runs`` overrides): run indices."""
 
     runs: list[Annotated[int, Field(ge=0)]] = Field(default_factory=list)
 
 
-class SweepSpec(_Model):
+class SweepSpec(SchemaModel):
     description: str = Field(description="one line")
     base: str | dict[str, Any] = Field(description="the base scenario: a shipped name, a "
                                        "path relative to the sweep file, or a mapping")
@@ -315,7 +312,7 @@ def parse_sweep(data: Any, file: str, *, yes: bool = False) -> Sweep:
     try:
         spec = SweepSpec.model_validate(data)
     except ValidationError as exc:
-        path, problem = _first_problem(exc.errors())
+        path, problem = first_problem(exc.errors())
         raise SweepError(file, path, problem) from None
     for i, axis in enumerate(spec.axes):
         try:

@@ -3,6 +3,7 @@ through dm_control (the law as the policy), calling back at every control step."
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -10,8 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from nh_mj.core.drive_train import DriveConstants
 from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
+from nh_mj.core.realism import ELEMENTS, RealismElement
 from nh_mj.core.robot_io import Sensing, stop_reasons
+from nh_mj.io.options_schema import to_dataclass
 from nh_mj.io.scenario import Scenario, load_scenario, scenario_path
 from nh_mj.run.resolve import Setup, resolve
 from nh_mj.sim.disturbances import DISTURBANCES, Disturbance
@@ -28,8 +32,33 @@ from nh_mj.sim.task import (
 
 def disturbances_of(scenario: Scenario) -> tuple[Disturbance, ...]:
     """The scenario's disturbances as the kernel's events."""
-    return tuple(DISTURBANCES[d.kind](**d.model_dump(exclude={"kind"}))
+    return tuple(to_dataclass(DISTURBANCES[d.kind], d)
                  for d in scenario.disturbances)
+
+
+def realism_of(scenario: Scenario) -> tuple[RealismElement, ...]:
+    """The scenario's realism elements (its ``realism:`` list) as their classes."""
+    return tuple(to_dataclass(ELEMENTS[e.kind], e) for e in scenario.realism)
+
+
+def period_of(scenario: Scenario) -> float:
+    """The control period (s), as the batch computes it: substeps × timestep."""
+    return scenario.substeps * scenario.physics.timestep
+
+
+def drive_constants_of(setup: Setup) -> DriveConstants:
+    """What the drive train needs of one robot: the supply, the driver's current limit
+    (``motors.current_limit``), the true motors' R, L, Ka and the control period."""
+    motors = setup.true_params.motors
+    limit = setup.scenario.motors.current_limit
+
+    def col(name: str) -> np.ndarray:
+        return np.array([[getattr(m, name)] for m in motors])
+
+    return DriveConstants(supply=np.array([setup.supply]),
+                          current_limit=np.array([math.inf if limit is None else limit]),
+                          R=col("R"), L=col("L"), Ka=col("Ka"),
+                          period=np.array([period_of(setup.scenario)]))
 
 
 def sensors_of(scenario: Scenario) -> Sensors:
@@ -49,7 +78,9 @@ def make_environment_and_policy(setup: Setup, on_step: Callable[[Any], None] | N
     sc = setup.scenario
     task = TrackingTask(reference=setup.reference, initial_pose=sc.initial_state.pose,
                         initial_velocity=sc.initial_state.velocity, sensors=sensors_of(sc),
-                        events=disturbances_of(sc))
+                        events=disturbances_of(sc), realism=realism_of(sc),
+                        drive_constants=drive_constants_of(setup),
+                        control_period=period_of(sc))
     env = make_environment(setup.model, task, sc.duration, sc.substeps)
     return env, ControllerPolicy(setup.controller, on_step=on_step)
 
@@ -71,19 +102,20 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
     a tracking error exceeds ``expect.abort_error``.
     """
     sc = setup.scenario
-    bound = np.array([sc.expect.abort_error])
+    limit = float(sc.expect.abort_error)
+    bound = np.array([limit])  # stop_reasons' columns
 
     def guarded(step: Any) -> None:  # the kernel's stop rules, after the step's record
         on_step(step)
-        worst = max(abs(step.e[0]), abs(step.e[1]), abs(step.e[2]))
-        if worst <= bound[0] and math.isfinite(sum(step.V) + sum(step.V_applied) + sum(
+        e0, e1, e2 = step.e
+        worst = max(abs(e0), abs(e1), abs(e2))
+        if worst <= limit and math.isfinite(sum(step.V) + sum(step.V_applied) + sum(
                 step.q) + sum(step.I) + sum(step.omega)):
             return  # nothing stop_reasons could flag: spare it the arrays of one robot
         e = np.array(step.e)[:, None]
-        V = np.array([*step.V, *step.V_applied])[:, None]  # the ask and what is sent
-        state = np.array([*step.q, *step.I, *step.omega])
-        stops = stop_reasons(step.t, np.abs(e).max(axis=0), bound, V,
-                             np.isfinite(state).all(keepdims=True))
+        V = np.array(step.V)[:, None], np.array(step.V_applied)[:, None]  # ask, sent
+        state = np.array([*step.q, *step.I, *step.omega])[:, None]
+        stops = stop_reasons(step.t, np.abs(e).max(axis=0), bound, V, state)
         if stops:
             raise DivergenceError(stops[0][1])
 
@@ -91,18 +123,29 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
         plant = IdealPlant(setup.true_params, supply=setup.supply)
         s0 = initial_state(sc.initial_state.pose, sc.initial_state.velocity)
         simulate(plant, setup.controller, s0, sc.duration, control_rate=sc.controller.rate,
-                 on_step=guarded, sensing=Sensing([sensors_of(sc)]))
+                 on_step=guarded, sensing=Sensing([sensors_of(sc)], plant.encoder_velocity))
         return
-    env, policy = make_environment_and_policy(setup, on_step=guarded)
+    env, policy = make_environment_and_policy(setup)
     after = on_physics if on_physics is not None else (lambda _physics: None)
     time_step = env.reset()
     policy.reset()
+
+    def control() -> tuple[float, float]:
+        """The law's step on the observation; its record, with what reached the motors
+        (the drive train's output, clipped to the supply) as V_applied, to ``guarded``."""
+        step = policy.evaluate(time_step)
+        applied = env.task.actuate(env.physics, step.V_applied)
+        if applied != step.V_applied:  # a drive train acted (else: the same numbers)
+            step = dataclasses.replace(step, V_applied=applied)
+        guarded(step)
+        return applied
+
     try:
         after(env.physics)
         while not time_step.last():
-            time_step = env.step(policy(time_step))
+            time_step = env.step(control())
             after(env.physics)
-        policy(time_step)  # the record at t = duration
+        control()  # the record at t = duration
     except PhysicsError as exc:
         t = env.physics.data.time
         raise DivergenceError(f"MuJoCo reports an invalid state at t = {t:.3f} s "

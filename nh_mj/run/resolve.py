@@ -16,9 +16,11 @@ from nh_mj.core.controllers import controller_class
 from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
 from nh_mj.core.feasibility import describe, excesses, reference_demand
 from nh_mj.core.params import PlantParams
-from nh_mj.core.reference import AssumptionError, Reference
+from nh_mj.core.reference import Reference
+from nh_mj.io.assumption import checked_band
 from nh_mj.io.lmi_cache import cached_design
-from nh_mj.io.scenario import Render, Scenario, ScenarioError, curve_of
+from nh_mj.io.reference_specs import curve_of
+from nh_mj.io.scenario import Render, Scenario, ScenarioError
 from nh_mj.sim import robot_model
 from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
 from nh_mj.sim.render import RenderSettings, RenderSetupError, check_settings
@@ -107,11 +109,7 @@ def build_controller(scenario: Scenario, kind: str, params: PlantParams, supply:
     cls = controller_class(kind)
     options = scenario.controller.options_of(kind)
     curve = curve_of(scenario.reference)
-    try:
-        reference = Reference(curve=curve, band=cls.heading_band(curve, options))
-    except AssumptionError as exc:
-        path, _, problem = str(exc).partition(": ")
-        raise ScenarioError(file, path, f"{problem} ({kind} needs it)") from None
+    reference = Reference(curve=curve, band=checked_band(curve, kind, options, file))
     limit = scenario.motors.current_limit
     context = ControllerContext(plant=params, reference=reference,
                                 rate=scenario.controller.rate, supply=supply,
@@ -136,6 +134,11 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
     mismatch = scenario.controller.model_mismatch.model_dump()
     controller_params = true_params.scaled(**{k: v for k, v in mismatch.items() if v != 1.0})
     supply = float(np.min(model.actuator_ctrlrange[:, 1]))
+    for i, element in enumerate(scenario.realism):
+        if element.kind == "battery" and element.v_full > supply:
+            raise ScenarioError(file, f"realism[{i}].v_full", f"{element.v_full:g} V is above the "
+                                f"supply, {supply:g} V (the motors' ctrlrange, which bounds "
+                                "what reaches them); set motors.supply to at least it")
     controller, reference, options = build_controller(scenario, kind, controller_params,
                                                       supply, file)
     try:

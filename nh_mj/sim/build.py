@@ -130,10 +130,15 @@ def build_spec(build: RobotBuild) -> mujoco.MjSpec:
 
 
 def build_model(build: RobotBuild) -> tuple[mujoco.MjModel, str]:
-    """Compile the robot of a run; returns the model and its MJCF text."""
+    """Compile the robot of a run; returns the model and its MJCF text (for its log)."""
     spec = build_spec(build)
     model = spec.compile()
     return model, to_xml(spec)
+
+
+def compile_build(build: RobotBuild) -> mujoco.MjModel:
+    """The compiled robot alone, without writing its MJCF (a sweep's chunk needs none)."""
+    return build_spec(build).compile()
 
 
 # ---------------------------------------------------------------- built-in <dcmotor>

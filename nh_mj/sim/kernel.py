@@ -51,10 +51,6 @@ STACK = 17
 the wheels' qvel (2), the armature currents (2)."""
 
 
-def _atan2(a: float, b: float) -> float:
-    return float(np.arctan2(a, b))
-
-
 def _heading_and_velocity(w, qx, qy, qz, vx, vy, vz, ax, ay, az, atan2):
     """θ, v1, v2 of the free joint's unit quaternion (w, x, y, z) and its velocities
     (world-frame linear, local-frame angular), as :func:`robot_model.chassis_axes` gives
@@ -80,9 +76,11 @@ class RobotIO:
         self.qadr, self.vadr = int(m.jnt_qposadr[free]), int(m.jnt_dofadr[free])
         wheels = [mujoco.mj_name2id(m, _OBJ.mjOBJ_JOINT, w) for w in robot_model.WHEELS]
         self.wheel_dofs = [int(m.jnt_dofadr[j]) for j in wheels]
+        self.wheel_qadr = [int(m.jnt_qposadr[j]) for j in wheels]  # the angles (rad)
         motors = [mujoco.mj_name2id(m, _OBJ.mjOBJ_ACTUATOR, a) for a in robot_model.MOTORS]
         self.gear = np.array([float(m.actuator_gear[a, 0]) for a in motors])
         self.gear_col = self.gear[:, None]
+        self.gears = self.gear.tolist()  # floats, for truth_of
         # MuJoCo 4: controls are indexed by actuator_ctrladr, not by actuator id
         self.ctrl_adr = [int(m.actuator_ctrladr[a]) for a in motors]
         if not all(m.actuator_ctrllimited[a] for a in self.ctrl_adr):
@@ -114,22 +112,28 @@ class RobotIO:
         v2 = the world-z row of the rotation times the local angular velocity; currents
         (2, n); motor-shaft speeds ω = gear · wheel speed (2, n)."""
         th, v1, v2 = _heading_and_velocity(*S[3:13], np.arctan2)
-        qv = np.stack((S[0], S[1], th, v1, v2))
+        qv = np.array((S[0], S[1], th, v1, v2))  # np.stack: the same, at thrice the cost
         return qv, np.array(S[15:17]), S[13:15] * self.gear_col
 
     def truth_of(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`truth` of one robot's MjData, (k, 1) arrays: the same operations on its
         floats (elementwise IEEE arithmetic, and numpy's arctan2 element for element, are
         the same for one robot as for one column of many), without the cost of numpy's
-        small-array calls."""
+        small-array calls: the state is read as lists, the result made as one array."""
         qa, va = self.qadr, self.vadr
-        x, y, _, *quat = data.qpos[qa:qa + 7].tolist()
-        th, v1, v2 = _heading_and_velocity(*quat, *data.qvel[va:va + 6].tolist(), _atan2)
-        (w1, w2), current = data.qvel[self.wheel_dofs].tolist(), getattr(
-            data, self.current_field)[self.current_idx]
-        g1, g2 = self.gear.tolist()
-        return (np.array([[x], [y], [th], [v1], [v2]]), current.reshape(2, 1),
-                np.array([[w1 * g1], [w2 * g2]]))
+        qpos, qvel = data.qpos.tolist(), data.qvel.tolist()  # whole: cheaper than slices
+        x, y, _, *quat = qpos[qa:qa + 7]
+        th, v1, v2 = _heading_and_velocity(*quat, *qvel[va:va + 6], np.arctan2)
+        current = getattr(data, self.current_field).tolist()
+        (d1, d2), (c1, c2), (g1, g2) = self.wheel_dofs, self.current_idx, self.gears
+        S = np.array([x, y, th, v1, v2, current[c1], current[c2], qvel[d1] * g1,
+                      qvel[d2] * g2])[:, None]
+        return S[:5], S[5:7], S[7:]
+
+    def wheel_angles(self, qpos: np.ndarray) -> np.ndarray:
+        """The wheel joints' angles (2, n) (rad; positive rolls forward) of qpos rows
+        (n, nq) (a batch's, or one MjData's as (1, nq))."""
+        return qpos[:, self.wheel_qadr].T
 
     def encoder_velocity(self, omega: np.ndarray) -> np.ndarray:
         """v = (v1, v2) (2, n) from motor-shaft speeds (2, n) by the no-slip kinematics."""
@@ -208,6 +212,20 @@ class Events:
     def reset(self) -> None:
         self.pending = [list(ev) for ev in self.events]
         self.active: list[list[Disturbance]] = [[] for _ in self.events]
+        self.next_t = self._next_time()
+
+    def _next_time(self) -> float:
+        """The earliest time (s) at which something is due for some robot (inf: never)."""
+        starts = [ev[0].t for ev in self.pending if ev]
+        ends = [e.end() for ev in self.active for e in ev]
+        return min(starts + ends, default=math.inf)
+
+    def drop(self, rows: Sequence[int]) -> None:
+        """Forget what is still to come for ``rows`` (stopped robots): their events no
+        longer hold the next due time back."""
+        for row in rows:
+            self.pending[row], self.active[row] = [], []
+        self.next_t = self._next_time()
 
     def restore_all(self, target: ModelRows) -> None:
         """Undo every robot's disturbances (before an episode)."""
@@ -217,6 +235,8 @@ class Events:
 
     def due(self, t: float, target: ModelRows, rows: Sequence[int]) -> None:
         """Apply and undo what is due at control time t (s) for ``rows``."""
+        if t + 1e-12 < self.next_t:
+            return  # nothing due for any robot: most control steps
         for row in rows:
             pending, active = self.pending[row], self.active[row]
             while pending and pending[0].t <= t + 1e-12:
@@ -227,6 +247,7 @@ class Events:
             for event in [e for e in active if e.end() <= t + 1e-12]:
                 event.restore(target, row)
                 active.remove(event)
+        self.next_t = self._next_time()
 
 
 

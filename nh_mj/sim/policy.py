@@ -30,12 +30,17 @@ class ControllerPolicy:
         self.controller.reset()
         self.last = None
 
-    def __call__(self, time_step: dm_env.TimeStep) -> np.ndarray:
+    def evaluate(self, time_step: dm_env.TimeStep) -> Any:
+        """The law's record of its step on the observation (``last`` becomes it)."""
         obs = time_step.observation
         step = self.controller.step(
             float(obs["time"][0]), tuple(obs["pose"].tolist()), tuple(obs["velocity"].tolist()),
             tuple(obs["current"].tolist()), tuple(obs["motor_speed"].tolist()))
         self.last = step
+        return step
+
+    def __call__(self, time_step: dm_env.TimeStep) -> np.ndarray:
+        step = self.evaluate(time_step)
         if self.on_step is not None:
             self.on_step(step)
         return np.array(step.V_applied)

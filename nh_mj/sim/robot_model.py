@@ -13,7 +13,6 @@ is typed a second time.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -240,40 +239,6 @@ def chassis_axes(quat: Sequence[float]) -> tuple[tuple[float, float, float], ...
     forward = (2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x))
     z_row = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
     return axle, forward, z_row
-
-
-def heading(quat: Sequence[float]) -> float:
-    """θ = atan2(−f_x, f_y) ∈ (−π, π] (rad), f the chassis forward axis in world."""
-    _, f, _ = chassis_axes(quat)
-    return math.atan2(-f[0], f[1])
-
-
-def planar_velocity(quat: Sequence[float], qvel: Sequence[float]) -> tuple[float, float]:
-    """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s) from the free joint's
-    quaternion and its 6 velocities (world-frame linear, local-frame angular)."""
-    _, f, r = chassis_axes(quat)
-    vx, vy, vz, wx, wy, wz = qvel
-    return vx * f[0] + vy * f[1] + vz * f[2], r[0] * wx + r[1] * wy + r[2] * wz
-
-
-def pose(model: mujoco.MjModel, data: mujoco.MjData, theta_ref: float | None = None
-         ) -> np.ndarray:
-    """q = (x, y, θ) of O in the world frame (m, m, rad), from ``data.qpos``.
-
-    θ (see :func:`heading`) lies in (−π, π], or, given ``theta_ref``, is the
-    2π-representative nearest to it (pass the previous θ to get a continuous heading).
-    """
-    qadr, _ = _root_address(model)
-    theta = heading(data.qpos[qadr + 3:qadr + 7])
-    if theta_ref is not None:
-        theta = theta_ref + float(np.remainder(theta - theta_ref + np.pi, 2 * np.pi) - np.pi)
-    return np.array([data.qpos[qadr], data.qpos[qadr + 1], theta])
-
-
-def body_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """v = (v1, v2): forward speed of O (m/s) and yaw rate (rad/s), from ``data.qvel``."""
-    qadr, vadr = _root_address(model)
-    return np.array(planar_velocity(data.qpos[qadr + 3:qadr + 7], data.qvel[vadr:vadr + 6]))
 
 
 def lateral_velocity(model: mujoco.MjModel, data: mujoco.MjData) -> float:

@@ -11,7 +11,6 @@ Frames: world z up; q = (x, y, θ) of O with forward axis (−sin θ, cos θ) (t
 
 from __future__ import annotations
 
-import collections
 import copy
 import math
 from collections.abc import Sequence
@@ -29,7 +28,10 @@ from dm_control.rl.control import PhysicsError as PhysicsError  # re-exported fo
 from dm_control.suite import base
 from dm_env import specs
 
+from nh_mj.core.drive_train import DriveConstants, DriveTrain, drive_elements
+from nh_mj.core.realism import RealismElement
 from nh_mj.core.reference import Reference
+from nh_mj.core.sense_chain import SenseChain, sense_elements
 from nh_mj.sim.disturbances import Disturbance
 from nh_mj.sim.kernel import Drive, Events, ModelRows, RobotIO, Sensing, Sensors
 
@@ -98,8 +100,8 @@ class DiffDrivePhysics(dm_mujoco.Physics):
     def set_voltages(self, V: Sequence[float]) -> None:
         """Set the terminal voltages (V), clipped to the actuators' ctrlrange (the supply)
         by the kernel's :class:`Drive`."""
-        applied = self.drive.applied(np.asarray(V, float).reshape(2, 1))
-        self.data.ptr.ctrl[self.io.ctrl_adr] = applied[:, 0]
+        (i, j), ctrl = self.io.ctrl_adr, self.data.ptr.ctrl
+        ctrl[i], ctrl[j] = self.drive.applied_one(V)
 
     def set_pose(self, q: Sequence[float], v: Sequence[float]) -> None:
         """Place O at q = (x, y, θ) on the floor, moving at v = (v1, v2) with rolling wheels."""
@@ -119,11 +121,21 @@ class TrackingTask(base.Task):
     initial_velocity: tuple[float, float] = (0.0, 0.0)
     sensors: Sensors = field(default_factory=Sensors)
     events: tuple[Disturbance, ...] = ()
+    realism: tuple[RealismElement, ...] = ()
+    """The drive train's and the sensing chain's elements (nh_mj.core.realism)."""
+    drive_constants: DriveConstants | None = None
+    """What the drive train needs of the robot (required with drive elements)."""
+    control_period: float = 1e-3
+    """The control period (s): the encoders' and the current sensor's sample time."""
 
     def __post_init__(self) -> None:
         super().__init__(random=None)
         self._events = Events([self.events])
         self._sensing: Sensing | None = None
+        self._chain: SenseChain | None = None
+        self._train: DriveTrain | None = None
+        if drive_elements(self.realism) and self.drive_constants is None:
+            raise ValueError("a drive train needs drive_constants")
 
     def initialize_episode(self, physics: DiffDrivePhysics) -> None:
         physics.legacy_step = False  # mj_step, as the batch, whatever made the Environment
@@ -131,6 +143,33 @@ class TrackingTask(base.Task):
         self._events.reset()
         physics.set_pose(self.initial_pose, self.initial_velocity)
         self._sensing = Sensing([self.sensors], physics.io.encoder_velocity)
+        sense, drive = sense_elements(self.realism), drive_elements(self.realism)
+        self._chain = SenseChain([sense], physics.io.gear_col, np.array([self.control_period]),
+                                 physics.io.encoder_velocity) if sense else None
+        self._train = DriveTrain([drive], self.drive_constants) if drive else None
+        self._actuated: tuple[float, tuple[float, float]] | None = None
+
+    def actuate(self, physics: DiffDrivePhysics, V: Sequence[float]) -> tuple[float, float]:
+        """What reaches the motors at this control instant of what the law sends (V):
+        through the drive train (if any), then clipped to the supply into ctrl. Once per
+        control instant (the drive train's state advances once): a second call at the
+        same time, the Environment's ``before_step`` after the runner's, returns the
+        first one's voltages."""
+        t = physics.data.ptr.time
+        if self._actuated is not None and self._actuated[0] == t:
+            return self._actuated[1]
+        if self._train is not None:
+            _, current, omega = physics._truth()
+            V = self._train.applied(np.asarray(V, float).reshape(2, 1), current, omega)[:, 0]
+        physics.set_voltages(V)
+        applied = physics.voltages()
+        self._actuated = (t, applied)
+        return applied
+
+    @property
+    def drive_signals(self) -> dict[str, np.ndarray]:
+        """The drive train's signals of the latest control step (empty without one)."""
+        return self._train.signals if self._train is not None else {}
 
     def action_spec(self, physics: DiffDrivePhysics) -> specs.BoundedArray:
         """(V1, V2), terminal voltages of motors 1 and 2 (V), within the supply."""
@@ -139,14 +178,18 @@ class TrackingTask(base.Task):
                                   name="voltage")
 
     def before_step(self, action: np.ndarray, physics: DiffDrivePhysics) -> None:
-        physics.set_voltages(action)
+        self.actuate(physics, action)
         self._events.due(physics.data.time, physics.rows, (0,))
 
-    def get_observation(self, physics: DiffDrivePhysics) -> collections.OrderedDict:
+    def get_observation(self, physics: DiffDrivePhysics) -> dict[str, np.ndarray]:
         qv, current, omega = self._sensing.measure(*physics._truth())
-        return collections.OrderedDict(
-            time=np.array([physics.data.time]), pose=qv[:3, 0], velocity=qv[3:, 0],
-            current=current[:, 0], motor_speed=omega[:, 0])
+        if self._chain is not None:
+            angles = (physics.io.wheel_angles(physics.data.ptr.qpos[None])
+                      if self._chain.needs_angles else None)
+            qv, current, omega = self._chain.measure(qv, current, omega, angles)
+        # a dict (ordered, as dm_control's OrderedDict, at a fifth of its cost)
+        return dict(time=np.array([physics.data.time]), pose=qv[:3, 0],
+                    velocity=qv[3:, 0], current=current[:, 0], motor_speed=omega[:, 0])
 
     def get_reward(self, physics: DiffDrivePhysics) -> float:
         """exp(−|p − pd|²/σ²), σ = 0.1 m: 1 on the reference, → 0 far from it."""

@@ -4,9 +4,10 @@ Each robot (:class:`RobotSpec`) is one simulation of a ``mujoco.batch.Batch``: i
 initial pose and velocity (placed as ``DiffDrivePhysics.set_pose`` places them), its own
 payload, wheel friction, wheel damping and supply (model fields made per simulation with
 ``Batch.expand``), its own controller, control rate (substeps), duration, sensor noise and
-abort bound. Robots with the same substeps are controlled at the same physics steps; the
-Fu law runs vectorised over them (:class:`~nh_mj.core.fu2018_batch.FuBatch`), any other
-controller robot by robot through its scalar law (correct, slower). Metrics are
+abort bound. Robots with the same substeps are controlled at the same physics steps; a
+law that declares a vectorised form (``Controller.batch_form``, e.g. the Fu law's
+:class:`~nh_mj.core.fu2018_batch.FuBatch`) runs vectorised over them, any other robot by
+robot through its scalar law (correct, slower). Metrics are
 accumulated online (:class:`~nh_mj.sweeps.accumulate.OnlineMetrics`): no per-step records.
 
 The closed loop is the single run's step for step, by construction: both go through the
@@ -62,7 +63,10 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from nh_mj.core.fu2018_batch import FuBatch, is_fu_controller
+from nh_mj.core.drive_train import DriveConstants, DriveTrain, drive_elements
+from nh_mj.core.realism import RealismElement
+from nh_mj.core.sense_chain import SenseChain, sense_elements
+from nh_mj.sim import robot_model
 from nh_mj.sim.build import PAYLOAD_BODY
 from nh_mj.sim.disturbances import Disturbance, FrictionChange, PayloadStep
 from nh_mj.sim.kernel import Drive, Events, ModelRows, RobotIO, Sensing, stop_reasons
@@ -86,13 +90,15 @@ class Payload:
 class RobotSpec:
     """One robot of a batch.
 
-    controller: the law (a FuController runs vectorised; any other robot by robot through
-    its ``step``, as the runner calls it). pose (x, y, θ; θ = 0 faces +y) and velocity
-    (v1, v2) at t = 0. duration (s); substeps: physics steps per control step. payload,
-    wheel_friction (sliding), wheel_damping (N·m·s/rad), supply (V, the ctrlrange
+    controller: the law (vectorised if its class declares a ``batch_form``, else robot
+    by robot through its ``step``, as the runner calls it). pose (x, y, θ; θ = 0 faces
+    +y) and velocity (v1, v2) at t = 0. duration (s); substeps: physics steps per control
+    step. payload, wheel_friction (sliding), wheel_damping (N·m·s/rad), supply (V, the ctrlrange
     ±supply): None keeps the model's. sensors: a :class:`nh_mj.sim.kernel.Sensors`,
     None for the true state. abort_error: the largest max |e_i| (m or rad) before the
-    robot is stopped, as ``expect.abort_error``. events: its disturbances.
+    robot is stopped, as ``expect.abort_error``. events: its disturbances. realism: its
+    drive train's and sensing chain's elements (:mod:`nh_mj.core.realism`);
+    current_limit: the driver's (A), which a ``driver`` element enforces.
     """
 
     controller: Any
@@ -107,6 +113,8 @@ class RobotSpec:
     sensors: Any = None
     abort_error: float = math.inf
     events: tuple[Disturbance, ...] = ()
+    realism: tuple[RealismElement, ...] = ()
+    current_limit: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -199,13 +207,20 @@ class _Block:
     simulations are the contiguous range [start, stop); ``rows`` selects the alive ones
     (a slice while all are), and the per-robot arrays below are cached for them."""
 
-    def __init__(self, start: int, specs: Sequence[RobotSpec], vectorised: bool,
+    def __init__(self, start: int, specs: Sequence[RobotSpec], form: type | None,
                  timestep: float, io: RobotIO) -> None:
         self.start, self.stop = start, start + len(specs)
         self.specs = list(specs)
         self.substeps = specs[0].substeps
-        self.vectorised = vectorised
+        self.vectorised = form is not None
         self.sensing = Sensing([s.sensors for s in specs], io.encoder_velocity)
+        n = len(specs)
+        self.period = np.full(n, timestep * self.substeps)  # as the single run's
+        sense = [sense_elements(s.realism) for s in specs]
+        self.chain = SenseChain(sense, np.repeat(io.gear_col, n, axis=1), self.period,
+                                io.encoder_velocity) if any(sense) else None
+        self.drive_elements = [drive_elements(s.realism) for s in specs]
+        self.train: DriveTrain | None = None  # made in bind, which knows the supplies
         # dm_control: step_limit = time_limit / (timestep · n_sub_steps), LAST at >= it
         self.last_step_all = np.array(
             [math.ceil(s.duration / (timestep * s.substeps)) for s in specs], np.int64)
@@ -214,13 +229,24 @@ class _Block:
         self.j = 0  # index of the next control step
         self.t_prev: float | None = None  # time of the previous control step
         self.alive = np.ones(len(specs), bool)
-        self.laws = [_scalar_law(s.controller) for s in specs] if not vectorised else []
-        self.law = FuBatch([s.controller for s in specs]) if vectorised else None
+        self.laws = [] if form else [_scalar_law(s.controller) for s in specs]
+        self.law = form([s.controller for s in specs]) if form else None
+        if self.law is not None:
+            self.law.reset()
         self.last: tuple | None = None  # (sims, record columns) of the latest control step
 
-    def bind(self, lo: np.ndarray, hi: np.ndarray) -> None:
-        """The ctrl range of every simulation (the supply); then cache the alive rows."""
+    def bind(self, lo: np.ndarray, hi: np.ndarray, motors: Sequence[Any]) -> None:
+        """The ctrl range of every simulation (the supply) and the true motors (what a
+        drive train needs); then cache the alive rows."""
+        self.motors = motors
         self.drive = Drive(lo[self.start:self.stop].T, hi[self.start:self.stop].T)
+        if any(self.drive_elements):
+            n, motors = len(self.specs), self.motors
+            self.train = DriveTrain(self.drive_elements, DriveConstants(
+                supply=self.drive.hi[0].copy(),
+                current_limit=np.array([s.current_limit for s in self.specs], float),
+                R=np.array([[m.R] * n for m in motors]), L=np.array([[m.L] * n for m in motors]),
+                Ka=np.array([[m.Ka] * n for m in motors]), period=self.period))
         self._cache()
 
     def _cache(self) -> None:
@@ -242,11 +268,12 @@ class _Block:
 
     def stop_robots(self, local: np.ndarray) -> None:
         """Take the robots at these block-local indices out of the block."""
+        before = self.local
         self.alive[local] = False
         self._cache()
-        if self.vectorised:
-            keep = self.local
-            self.law = FuBatch([self.specs[i].controller for i in keep]) if keep.size else None
+        if self.vectorised:  # the law's columns are the robots alive before
+            self.law = (self.law.select(np.searchsorted(before, self.local))
+                        if self.local.size else None)
 
 
 class BatchRun:
@@ -261,11 +288,19 @@ class BatchRun:
         self.model = model
         self.n = n = len(robots)
         self._check_controllers(robots)
-        # simulations ordered by (substeps, vectorised, noisy): blocks are contiguous
+        def form(i: int) -> type | None:
+            return type(robots[i].controller).vectorised_form() if vectorise else None
+
+        # simulations ordered by (substeps, the law's class if it runs vectorised, noisy,
+        # with sensing or drive elements): blocks are contiguous, a vectorised form gets
+        # one law's controllers, and a robot without elements takes no chain's path
         def key(i: int) -> tuple:
-            s = robots[i]
+            s, law = robots[i], type(robots[i].controller)
             noisy = s.sensors is not None and not s.sensors.perfect_state
-            return (s.substeps, not (vectorise and is_fu_controller(s.controller)), noisy)
+            vectorised = form(i) is not None
+            return (s.substeps, not vectorised,
+                    f"{law.__module__}.{law.__qualname__}" if vectorised else "", noisy,
+                    bool(sense_elements(s.realism)), bool(drive_elements(s.realism)))
         self.order = sorted(range(n), key=key)  # sim index -> robot index
         specs = [robots[i] for i in self.order]
         self.specs = specs
@@ -277,16 +312,17 @@ class BatchRun:
             stop = start
             while stop < n and key(self.order[stop]) == key(self.order[start]):
                 stop += 1
-            vec = vectorise and is_fu_controller(specs[start].controller)
-            self.blocks.append(_Block(start, specs[start:stop], vec, timestep, self.io))
+            self.blocks.append(_Block(start, specs[start:stop], form(self.order[start]),
+                                      timestep, self.io))
             start = stop
         self.block_of = np.empty(n, np.intp)
         for b, block in enumerate(self.blocks):
             self.block_of[block.start:block.stop] = b
         self.batch = mjbatch.Batch(model, n, nthread)
         self._expand_model()
+        motors = robot_model.plant_params(model).motors  # the true ones, for drive trains
         for block in self.blocks:
-            block.bind(self.lo, self.hi)
+            block.bind(self.lo, self.hi, motors)
         self._place()
         self.metrics = OnlineMetrics(n, windows, thresholds)
         self.sample_times = tuple(float(t) for t in sample_times)
@@ -466,6 +502,7 @@ class BatchRun:
             b = int(self.block_of[sim])
             local.setdefault(b, []).append(sim)
         self._ids_stale = self._ids_stale or bool(local)
+        self.events.drop([sim for sims in local.values() for sim in sims])
         for b, sims in local.items():
             block, sims = self.blocks[b], np.array(sims)
             if block.last is not None:  # the robots' last records
@@ -482,10 +519,12 @@ class BatchRun:
         S = self.batch.state[rows].T[self.read_columns]
         truth = self.io.truth(S)
         qv, current, omega = block.sensing.measure(*truth, block.local)
-        if block.vectorised:  # the Fu law: it has no bound of its own, it sends its ask
-            out = block.law.evaluate_rows(t, qv, current, omega)
-            V, e = out.V.T, out.e.T
-            sent = V
+        if block.chain is not None:
+            angles = (self.io.wheel_angles(self.qpos[rows]) if block.chain.needs_angles
+                      else None)
+            qv, current, omega = block.chain.measure(qv, current, omega, angles, block.local)
+        if block.vectorised:
+            V, sent, e = block.law.evaluate_batch(t, qv, current, omega)
         else:
             V, sent = np.empty((2, len(sims))), np.empty((2, len(sims)))
             e = np.empty((3, len(sims)))
@@ -495,6 +534,9 @@ class BatchRun:
                 V[:, i], sent[:, i], e[:, i] = block.laws[li](
                     t, (x, y, th), (v1, v2), tuple(cur_l[i]), tuple(om_l[i]))
         applied = block.drive.applied(sent, block.sel)
+        if block.train is not None:  # as the single run's task: clip, the train, clip
+            applied = block.drive.applied(
+                block.train.applied(applied, truth[1], truth[2], block.local), block.sel)
         worst = self.metrics.update(rows, t, e, V, applied, current, block.t_prev)
         for c, adr in enumerate(self.io.ctrl_adr):
             self.ctrl[rows, adr] = applied[c]
@@ -506,13 +548,13 @@ class BatchRun:
                 self.samples[rows, p] = self._record(block.last[1], slice(None))
         # stops after this record, as the runner's: its error, its voltages, its end
         stops = [(int(sims[i]), reason, "diverged") for i, reason in
-                 stop_reasons(t, worst, block.abort, np.vstack((V, sent)),
-                              np.isfinite(S).all(axis=0))]
-        stopped = {sim for sim, _, _ in stops}
-        finished = (block.j == block.final_j if block.uniform_end
-                    else block.last_step == block.j)
-        if np.any(finished):
-            ended = sims if block.uniform_end else sims[finished]
+                 stop_reasons(t, worst, block.abort, (V, sent), S)]
+        if block.uniform_end:  # one int comparison: np.any of a bool costs µs every step
+            ended = sims if block.j == block.final_j else sims[:0]
+        else:
+            ended = sims[block.last_step == block.j]
+        if ended.size:
+            stopped = {sim for sim, _, _ in stops}
             stops += [(int(sim), "", "completed") for sim in ended if int(sim) not in stopped]
         if stops:
             self._stop(stops)

@@ -22,13 +22,14 @@ from typing import Any
 import mujoco
 
 from nh_mj.io.sweep_spec import Sweep, SweepError
-from nh_mj.run.loop import disturbances_of, sensors_of
+from nh_mj.run.loop import disturbances_of, realism_of, sensors_of
 from nh_mj.run.resolve import model_path_of, resolve
-from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
+from nh_mj.sim.build import MotorOverrides, RobotBuild, compile_build
 from nh_mj.sweeps.batch import BatchResult, Payload, RobotSpec
 
 # what a scenario's compiled robot and law do not depend on
 _PER_RUN = {"description", "initial_state", "duration", "sensor_noise", "expect", "render",
+            "realism",
             "outputs"}
 
 
@@ -107,7 +108,7 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
         payload_offset=tuple(with_payload.offset) if with_payload else (0.0, 0.0, 0.0),
         motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
         timestep=sc0.physics.timestep, motor_model=m.model)
-    model, _ = build_model(build)
+    model = compile_build(build)
     robots = []
     for sc, setup in zip(scenarios, setups, strict=True):
         payload = (Payload(sc.robot.payload.mass, tuple(sc.robot.payload.offset))
@@ -121,7 +122,9 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
             velocity=tuple(sc.initial_state.velocity), duration=sc.duration,
             substeps=sc.substeps, payload=payload, wheel_friction=sc.robot.wheel_friction,
             wheel_damping=sc.robot.wheel_damping, supply=setup.supply, sensors=_sensors(sc),
-            abort_error=sc.expect.abort_error, events=disturbances_of(sc)))
+            abort_error=sc.expect.abort_error, events=disturbances_of(sc),
+            realism=realism_of(sc), current_limit=math.inf if sc.motors.current_limit is None
+            else sc.motors.current_limit))
     return model, robots
 
 

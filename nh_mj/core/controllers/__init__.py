@@ -11,8 +11,8 @@ from nh_mj.core.controllers.base import (
     Controller,
     ControllerConfigError,
     ControllerContext,
-    option,
 )
+from nh_mj.core.options import option
 
 REGISTRY: dict[str, type[Controller]] = {}
 DEFAULT_KIND = "fu2018"

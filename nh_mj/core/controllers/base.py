@@ -29,9 +29,11 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
 
 from nh_mj.core.lmi import LMIDesign, LMIOptions, design_gain
 from nh_mj.core.params import PlantParams
@@ -56,26 +58,50 @@ class ControllerConfigError(ValueError):
         super().__init__(problem)
 
 
-def option(default: Any, doc: str, **bounds: float) -> Any:
-    """A dataclass field of an Options class: its default, its description (with the
-    unit) and its bounds (gt, ge, lt, le), which both the schema and the class enforce."""
-    return field(default=default, metadata={"doc": doc, **bounds})
+class BatchLaw(Protocol):
+    """A law's vectorised form: N controllers of one class as numpy columns, each robot
+    computed as its scalar :meth:`Controller.step` would (to rounding; each form says
+    how close). Signals are (k, n) arrays, one robot per column."""
+
+    def __init__(self, controllers: Sequence[Controller]) -> None: ...
+
+    def reset(self) -> None:
+        """Restart every robot's internal state (before a run)."""
+
+    def select(self, keep: np.ndarray) -> BatchLaw:
+        """The form for the robots at column indices ``keep``, their state carried over
+        (robots that stopped are dropped)."""
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of its per-robot arrays (parameters and state): what a robot costs
+        (:func:`per_robot_nbytes`)."""
+
+    def evaluate_batch(self, t: float, qv: np.ndarray, current: np.ndarray,
+                       omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(V asked, V sent, e) at time t (s) of the measured qv (5, n) = (x, y, θ, v1,
+        v2), currents (2, n) (A) and motor-shaft speeds (2, n) (rad/s): (2, n), (2, n) in
+        V, before the supply's clip, and (3, n) = q − qd (m, m, rad), as the scalar
+        record's V, V_applied before the clip, and e."""
 
 
-def check_bounds(options: Any) -> None:
-    """Raise ValueError ``"name: must be > 0, got -1"`` for an option out of its bounds."""
-    ops = {"gt": (">", float.__gt__), "ge": (">=", float.__ge__),
-           "lt": ("<", float.__lt__), "le": ("<=", float.__le__)}
-    for f in options.__dataclass_fields__.values():
-        value = getattr(options, f.name)
-        if not isinstance(value, int | float):
-            continue
-        if not math.isfinite(value):
-            raise ValueError(f"{f.name}: must be a finite number, got {value!r}")
-        for key, (text, test) in ops.items():
-            if key in f.metadata and not test(float(value), float(f.metadata[key])):
-                raise ValueError(f"{f.name}: must be {text} {f.metadata[key]:g}, "
-                                 f"got {value!r}")
+def per_robot_nbytes(n: int, *groups: dict[str, Any]) -> int:
+    """Bytes of the arrays among the values of ``groups`` whose last axis holds the ``n``
+    robots (a parameter shared by all is a float or one column: 0)."""
+    return sum(v.nbytes for g in groups for v in g.values()
+               if isinstance(v, np.ndarray) and v.ndim and v.shape[-1] == n and n > 1)
+
+
+def batch_controllers(form: type, controllers: Sequence[Controller]) -> tuple[Controller, ...]:
+    """``controllers`` checked to be laws whose :meth:`~Controller.vectorised_form` is
+    ``form``; ValueError naming the first that is not."""
+    if not controllers:
+        raise ValueError(f"{form.__name__} needs at least one controller")
+    for c in controllers:
+        if type(c).vectorised_form() is not form:
+            raise ValueError(f"{type(c).__name__} does not declare {form.__name__} as its "
+                             "vectorised form (a subclass declares its own)")
+    return tuple(controllers)
 
 
 @dataclass(frozen=True)
@@ -123,6 +149,9 @@ class Controller(ABC):
     diagnostics: ClassVar[tuple[Signal, ...]] = ()
     stateful: ClassVar[bool] = False
     Record: ClassVar[type]
+    batch_form: ClassVar[type | None] = None
+    """The law's vectorised form over N robots (:class:`BatchLaw`), used by sweeps; None:
+    a sweep runs the scalar law robot by robot. Not inherited (:meth:`vectorised_form`)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -134,6 +163,12 @@ class Controller(ABC):
         self.reference = context.reference
         self.supply = context.supply
         self.options = self.Options() if options is None else options
+
+    @classmethod
+    def vectorised_form(cls) -> type[BatchLaw] | None:
+        """:attr:`batch_form` if this very class declares it, else None: a subclass may
+        change the law, so it declares its own form (or none) to be vectorised."""
+        return cls.__dict__.get("batch_form")
 
     @classmethod
     def heading_band(cls, curve: Curve, options: Any) -> HeadingBand | None:

@@ -19,18 +19,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from nh_mj.core.controllers.base import (
-    ControllerConfigError,
-    ControllerContext,
-    option,
-)
+from nh_mj.core.controllers.base import ControllerConfigError, ControllerContext
 from nh_mj.core.controllers.fu_levels import (
     LEVEL_SIGNALS,
     FuLevels,
     FuLevelsOptions,
     heading_wrap,
 )
+from nh_mj.core.fu2018_batch import FuBatch
 from nh_mj.core.lmi import LMIDesign
+from nh_mj.core.options import option
 from nh_mj.core.params import PlantParams
 from nh_mj.core.signals import Signal
 
@@ -60,6 +58,7 @@ class FuController(FuLevels):
     summary = ("Fu et al. (2018): chained form, LMI kinematic gain, backstepping to the "
                "currents and to the voltages (actuator level, L dI/dt in the loop)")
     Options = FuOptions
+    batch_form = FuBatch
     diagnostics = (
         *LEVEL_SIGNALS,
         Signal("I_star_dot", 2, "A/s", "İ*, exact, by the complex step"),

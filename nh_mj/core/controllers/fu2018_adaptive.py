@@ -36,9 +36,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nh_mj.core.controllers.base import ControllerContext, option
+from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.fu2018 import FuController, FuOptions
+from nh_mj.core.fu2018_adaptive_batch import FuAdaptiveBatch
 from nh_mj.core.lmi import LMIDesign
+from nh_mj.core.options import option
 from nh_mj.core.signals import Signal
 
 
@@ -64,6 +66,7 @@ class FuAdaptiveController(FuController):
     summary = ("Fu et al. (2018) actuator level with online estimates of Ka and R from an "
                "extended Lyapunov function, projected to a physical range (beyond the paper)")
     Options = FuAdaptiveOptions
+    batch_form = FuAdaptiveBatch
     stateful = True
     diagnostics = (
         *FuController.diagnostics,

@@ -47,7 +47,7 @@ import cmath
 import math
 from dataclasses import dataclass
 
-from nh_mj.core.controllers.base import ControllerConfigError, ControllerContext, option
+from nh_mj.core.controllers.base import ControllerConfigError, ControllerContext
 from nh_mj.core.controllers.fu2018 import FuController, FuOptions
 from nh_mj.core.controllers.fu_bounds import (
     re_max,
@@ -57,7 +57,9 @@ from nh_mj.core.controllers.fu_bounds import (
     voltage_window,
 )
 from nh_mj.core.controllers.fu_levels import LEVEL_SIGNALS, heading_wrap
+from nh_mj.core.fu2018_bounded_batch import FuBoundedBatch
 from nh_mj.core.lmi import LMIDesign
+from nh_mj.core.options import option
 from nh_mj.core.reference import Reference
 from nh_mj.core.signals import Signal
 
@@ -107,6 +109,7 @@ class FuBoundedController(FuController):
                "within the supply), current command within the headroom and limit, voltage "
                "within the supply (beyond the paper)")
     Options = FuBoundedOptions
+    batch_form = FuBoundedBatch
     diagnostics = (
         *LEVEL_SIGNALS,
         Signal("I_star_dot", 2, "A/s", "İ* of the clamped I*, exact, by the complex step"),

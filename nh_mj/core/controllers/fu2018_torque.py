@@ -20,6 +20,7 @@ from nh_mj.core.controllers.fu_levels import (
     FuLevelsOptions,
     heading_wrap,
 )
+from nh_mj.core.fu2018_torque_batch import FuTorqueBatch
 from nh_mj.core.signals import Signal
 
 
@@ -30,6 +31,7 @@ class FuTorqueController(FuLevels):
     summary = ("Fu et al.'s kinematic and dynamic levels with a static motor inversion "
                "V = R I* + Ka ω (the torque-level design, L dI/dt left out)")
     Options = FuLevelsOptions
+    batch_form = FuTorqueBatch
     diagnostics = (
         *LEVEL_SIGNALS,
         Signal("zeta", 2, "A", "current error ζ = I − I*"),

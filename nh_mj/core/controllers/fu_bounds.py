@@ -30,11 +30,6 @@ def re_max(a: Num, b: Num) -> Num:
     return a if a.real >= b.real else b
 
 
-def re_abs(a: Num) -> Num:
-    """|a| by the sign of the real part (analytic on each side, for the complex step)."""
-    return a if a.real >= 0.0 else -a
-
-
 def smooth_sat(s: Num, lo: float, hi: float, r: float) -> tuple[Num, Num]:
     """(σ(s), σ'(s)) of the C² saturation onto (lo, hi), lo < 0 < hi.
 

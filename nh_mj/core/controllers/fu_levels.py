@@ -16,18 +16,14 @@ the arithmetic here, and the law runs every control step.
 from __future__ import annotations
 
 import cmath
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from nh_mj.core.controllers.base import (
-    Controller,
-    ControllerConfigError,
-    ControllerContext,
-    check_bounds,
-    option,
-)
+from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
 from nh_mj.core.lmi import LMIDesign, LMIInfeasibleError, LMIOptions, LMISolverError
+from nh_mj.core.options import check_bounds, option
 from nh_mj.core.reference import Curve, HeadingBand, Reference, assumption_band
 from nh_mj.core.signals import Signal
 
@@ -220,7 +216,13 @@ def heading_wrap(th: float, th_d: float) -> float:
     return _TWO_PI * round((th - th_d) / _TWO_PI)
 
 
-def _mean_x3d(reference: Reference, n: int = 256) -> float:
+def _mean_x3d(reference: Reference) -> float:
     """Mean of x3d over one period of the reference (m)."""
-    period = reference.curve.period
-    return sum(reference.sample(period * k / n).xd[2] for k in range(n)) / n
+    return _curve_mean_x3d(reference.curve)
+
+
+@functools.lru_cache(maxsize=64)
+def _curve_mean_x3d(curve: Curve, n: int = 256) -> float:
+    """(Once per curve: a sweep builds hundreds of laws on one reference.)"""
+    period = curve.period
+    return sum(curve.sample(period * k / n).xd[2] for k in range(n)) / n

@@ -43,7 +43,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from nh_mj.core.controllers.base import ControllerContext, check_bounds, option
+from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.wheel_speed_loop import (
     CASCADE_SIGNALS,
     Vec2,
@@ -51,7 +51,9 @@ from nh_mj.core.controllers.wheel_speed_loop import (
     WheelSpeedLaw,
     WheelSpeedLoopOptions,
 )
+from nh_mj.core.options import check_bounds, option
 from nh_mj.core.signals import Signal
+from nh_mj.core.wheel_speed_batch import WheelSpeedBatch
 
 _TWO_PI = 2.0 * math.pi
 
@@ -85,6 +87,7 @@ class JiangNijmeijerController(WheelSpeedLaw):
     summary = ("Jiang & Nijmeijer (1997): global tracking, v = vr cos eθ + cx ex, "
                "ω = ωr + γ vr ey sin(eθ)/eθ + cθ eθ, through per-wheel PI speed loops")
     Options = JiangNijmeijerOptions
+    batch_form = WheelSpeedBatch
     diagnostics = (
         *CASCADE_SIGNALS,
         Signal("lyapunov", 1, "m²", "V = (e_x² + e_y²)/2 + e_θ²/(2γ), e_θ continuous",

@@ -47,7 +47,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from nh_mj.core.controllers.base import check_bounds, option
 from nh_mj.core.controllers.wheel_speed_loop import (
     CASCADE_SIGNALS,
     Vec2,
@@ -55,7 +54,9 @@ from nh_mj.core.controllers.wheel_speed_loop import (
     WheelSpeedLaw,
     WheelSpeedLoopOptions,
 )
+from nh_mj.core.options import check_bounds, option
 from nh_mj.core.signals import Signal
+from nh_mj.core.wheel_speed_batch import WheelSpeedBatch
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,7 @@ class KanayamaController(WheelSpeedLaw):
     summary = ("Kanayama et al. (1990): robot-frame error, v = vr cos eθ + Kx ex, "
                "ω = ωr + vr (Ky ey + Kθ sin eθ), through per-wheel PI speed loops")
     Options = KanayamaOptions
+    batch_form = WheelSpeedBatch
     diagnostics = (
         *CASCADE_SIGNALS,
         Signal("lyapunov", 1, "m²", "V = (e_x² + e_y²)/2 + (1 − cos e_θ)/Ky", plot="own"),

@@ -68,13 +68,8 @@ from typing import Any
 
 import numpy as np
 
-from nh_mj.core.controllers.base import (
-    Controller,
-    ControllerConfigError,
-    ControllerContext,
-    check_bounds,
-    option,
-)
+from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
+from nh_mj.core.options import check_bounds, option
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import RefSample
 from nh_mj.core.signals import Signal, wrap_to_pi

@@ -1,0 +1,211 @@
+"""The drive train between a law and its motors: latency, an H-bridge driver and a
+battery, for N robots as columns (averaged over a PWM period, held over a control period).
+
+Elements (each off by default; :mod:`nh_mj.core.realism` registers them):
+
+- :class:`Latency`: the voltages the law sends reach the driver ``steps`` control periods
+  later (zero before the first arrives).
+- :class:`Driver`: an averaged H-bridge on the bus voltage V_bus. The duty cycle is
+  d = V/V_bus clipped to ±1; the motor's terminals see
+
+      V_m = d·V_bus − 2·R_on·I − f_pwm·t_dead·V_bus·sign(I)
+
+  (two switches conduct the current; during the dead time of each PWM period the
+  current freewheels through the diodes against it). With ``motors.current_limit`` set,
+  the driver enforces it, as a driver's chopper does: V_m is limited to the window that
+  keeps the next sampled current within ±limit under the zero-order hold (exact for the
+  motor L İ + R I + Ka ω = V at constant ω: :func:`nh_mj.core.controllers.fu_bounds.
+  voltage_window`), with the true motor's constants.
+- :class:`Battery`: the bus is V_bus = V_oc(SoC) − R_int·I_bus, shared by both motors,
+  V_oc linear in the state of charge from ``v_empty`` to ``v_full``. The bus current is
+  what the bridge draws, I_bus = Σ d_i I_i, so V_bus solves
+  V_bus² − (V_oc − R_int C) V_bus + R_int P = 0 with P = Σ V_i I_i over the motors whose
+  duty is not saturated and C = Σ sign(V_i) I_i over those that are (the larger root;
+  if the power asked exceeds what the battery can give, V_oc²/(4 R_int), the bus sits at
+  the maximum-power point (V_oc − R_int C)/2). The state of charge falls by
+  I_bus·T/(3600·capacity) per control period T (forward Euler at the control rate).
+  Without a battery the bus is the supply, ``motors.supply``.
+
+The supply's clip becomes the bus: a voltage beyond ±V_bus is clipped to it. I is the
+true armature current at the control instant (what the bridge carries), not a measured
+one. Units: V, A, Ω, s, Hz, Ah; SoC from 0 to 1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from nh_mj.core.options import option
+from nh_mj.core.realism import RealismElement, register_element
+from nh_mj.core.signals import Signal
+
+
+@register_element("latency")
+@dataclass(frozen=True, kw_only=True)
+class Latency(RealismElement):
+    """A delay of whole control periods between the measurement and the applied voltage."""
+
+    chain = "drive"
+    steps: int = option(1, "control periods between a measurement and the voltage the "
+                        "law computes from it reaching the driver", ge=1, le=1000)
+
+
+@register_element("driver")
+@dataclass(frozen=True, kw_only=True)
+class Driver(RealismElement):
+    """An averaged H-bridge: duty cycle, on-resistance, dead time and the current limit."""
+
+    chain = "drive"
+    signals = (Signal("duty", 2, "1", "the driver's duty cycle V/V_bus, clipped to ±1"),)
+    r_on: float = option(0.0, "on-resistance of one switch (Ω); two conduct", ge=0.0,
+                         le=100.0)
+    pwm_frequency: float = option(20e3, "PWM frequency (Hz)", gt=0.0)
+    dead_time: float = option(0.0, "dead time per PWM period (s)", ge=0.0, le=1e-3)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.pwm_frequency * self.dead_time >= 0.5:
+            raise ValueError(f"dead_time: {self.dead_time:g} s is half a PWM period or more "
+                             f"at {self.pwm_frequency:g} Hz")
+
+
+@register_element("battery")
+@dataclass(frozen=True, kw_only=True)
+class Battery(RealismElement):
+    """A battery: open-circuit voltage linear in the state of charge, internal
+    resistance, capacity."""
+
+    chain = "drive"
+    signals = (Signal("V_bus", 1, "V", "the bus voltage V_oc(SoC) − R_int I_bus"),
+               Signal("I_bus", 1, "A", "the current the bridge draws from the battery"),
+               Signal("soc", 1, "1", "the battery's state of charge"))
+    v_full: float = option(doc="open-circuit voltage at full charge (V)", gt=0.0)
+    v_empty: float = option(doc="open-circuit voltage when empty (V)", ge=0.0)
+    r_internal: float = option(0.0, "internal resistance (Ω)", ge=0.0, le=100.0)
+    capacity: float = option(doc="capacity (Ah)", gt=0.0)
+    soc0: float = option(1.0, "state of charge at the start (−)", ge=0.0, le=1.0)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.v_empty < self.v_full:
+            raise ValueError(f"v_empty: {self.v_empty:g} V must be below v_full = "
+                             f"{self.v_full:g} V")
+
+
+def bus_voltage(v_oc: np.ndarray, r_int: np.ndarray, V: np.ndarray,
+                current: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(V_bus (n,), I_bus (n,)) of batteries (v_oc, r_int: (n,)) feeding bridges asked
+    for V (2, n) while carrying ``current`` (2, n) (module docstring). The set of
+    saturated duties is found by fixed-point iteration (two motors: it settles within
+    three passes)."""
+    bus = v_oc.copy()
+    for _ in range(3):
+        clipped = np.abs(V) >= bus
+        P = np.where(clipped, 0.0, V * current).sum(axis=0)
+        C = np.where(clipped, np.sign(V) * current, 0.0).sum(axis=0)
+        b = v_oc - r_int * C
+        disc = b * b - 4.0 * r_int * P
+        bus = np.where(disc >= 0.0, 0.5 * (b + np.sqrt(np.maximum(disc, 0.0))), 0.5 * b)
+    d = np.clip(V / bus, -1.0, 1.0)
+    return bus, (d * current).sum(axis=0)
+
+
+def window(V: np.ndarray, limit: np.ndarray, R: np.ndarray, L: np.ndarray, Ka: np.ndarray,
+           omega: np.ndarray, current: np.ndarray, period: np.ndarray) -> np.ndarray:
+    """V (2, n) limited to the window that keeps the next sampled current within ±limit
+    under the zero-order hold over ``period`` at constant ω (the array form of
+    :func:`~nh_mj.core.controllers.fu_bounds.voltage_window`, without its supply bound,
+    applied after the bus's clip)."""
+    a = np.where(L > 0.0, np.exp(-R * period / np.where(L > 0.0, L, 1.0)), 0.0)
+    k = R / (1.0 - a)
+    return np.clip(V, Ka * omega + k * (-limit - a * current),
+                   Ka * omega + k * (limit - a * current))
+
+
+@dataclass(frozen=True)
+class DriveConstants:
+    """What the drive train needs of each robot (each (n,) or (2, n)): the supply (V), the
+    driver's current limit (A, inf: none), the true motors' R (Ω), L (H), Ka (V·s/rad)
+    and the control period (s)."""
+
+    supply: np.ndarray
+    current_limit: np.ndarray
+    R: np.ndarray
+    L: np.ndarray
+    Ka: np.ndarray
+    period: np.ndarray
+
+
+class DriveTrain:
+    """The drive train of N robots that have at least one drive element each (module
+    docstring); a robot without a given element gets its neutral form (no delay, an
+    ideal driver, the supply as the bus). ``applied`` is called once per control step of
+    the robots ``cols`` (their indices in this group), in time order."""
+
+    def __init__(self, elements: Sequence[Sequence[RealismElement]],
+                 constants: DriveConstants) -> None:
+        self.n = len(elements)
+        self.c = constants
+
+        def of(cls: type) -> list:
+            return [next((e for e in es if isinstance(e, cls)), None) for es in elements]
+
+        lat, drv, bat = of(Latency), of(Driver), of(Battery)
+        self.delay = np.array([e.steps if e else 0 for e in lat], np.intp)
+        self.r_on = np.array([e.r_on if e else 0.0 for e in drv])
+        self.dead = np.array([e.pwm_frequency * e.dead_time if e else 0.0 for e in drv])
+        self.has_battery = np.array([e is not None for e in bat])
+        self.v_full = np.array([e.v_full if e else s for e, s in zip(bat, constants.supply,
+                                                                     strict=True)])
+        self.v_empty = np.array([e.v_empty if e else s for e, s in zip(bat, constants.supply,
+                                                                       strict=True)])
+        self.r_int = np.array([e.r_internal if e else 0.0 for e in bat])
+        self.capacity = np.array([e.capacity if e else math.inf for e in bat])
+        self.soc0 = np.array([e.soc0 if e else 1.0 for e in bat])
+        self.limited = np.isfinite(constants.current_limit) & np.array(
+            [e is not None for e in drv])
+        self.depth = int(self.delay.max(initial=0)) + 1
+        self.reset()
+
+    def reset(self) -> None:
+        """A new run: full buffers of zeros, the batteries at their initial charge."""
+        self.queue = np.zeros((self.depth, 2, self.n))  # queue[j]: sent j steps ago
+        self.head = 0
+        self.soc = self.soc0.copy()
+        self.signals: dict[str, np.ndarray] = {}
+
+    def applied(self, V: np.ndarray, current: np.ndarray, omega: np.ndarray,
+                cols: np.ndarray | slice = slice(None)) -> np.ndarray:
+        """The voltages (2, k) at the motors' terminals of the robots ``cols``, from what
+        their laws send now (V, 2 × k) and the true currents and motor-shaft speeds
+        (2, k). Also sets :attr:`signals` (this step's V_bus, I_bus, soc, duty)."""
+        c = self.c
+        self.head = (self.head + 1) % self.depth
+        self.queue[self.head][:, cols] = V
+        delay = self.delay[cols]
+        arrived = self.queue[(self.head - delay) % self.depth, :, np.arange(self.n)[cols]].T
+        soc = self.soc[cols]
+        v_oc = self.v_empty[cols] + (self.v_full[cols] - self.v_empty[cols]) * soc
+        bus, i_bus = bus_voltage(v_oc, self.r_int[cols], arrived, current)
+        Vm = np.clip(arrived, -bus, bus) - 2.0 * self.r_on[cols] * current \
+            - self.dead[cols] * bus * np.sign(current)
+        lim = self.limited[cols]
+        if lim.any():
+            held = window(Vm, c.current_limit[cols], c.R[:, cols], c.L[:, cols],
+                          c.Ka[:, cols], omega, current, c.period[cols])
+            Vm = np.where(lim, held, Vm)
+        self.soc[cols] = np.where(self.has_battery[cols],
+                                  soc - i_bus * c.period[cols] / (3600.0 * self.capacity[cols]),
+                                  soc)
+        self.signals = {"V_bus": bus, "I_bus": i_bus, "soc": self.soc[cols],
+                        "duty": np.clip(arrived / bus, -1.0, 1.0)}
+        return Vm
+
+
+def drive_elements(elements: Sequence[RealismElement]) -> tuple[RealismElement, ...]:
+    """The drive chain's among ``elements``."""
+    return tuple(e for e in elements if e.chain == "drive")

@@ -1,0 +1,104 @@
+"""The drive train and the sensing chain in closed loop on the MuJoCo robot (single runs;
+tests/test_batch_engine.py's realism cases check that a sweep row is the same run): what
+the record shows against what each element must do, the steady state of motor + driver +
+battery against its closed form, and the checks of a scenario's realism section."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from scipy.optimize import fsolve
+
+from nh_mj.io.scenario import SCENARIO_DIR, ScenarioError, parse_scenario
+from nh_mj.run.loop import make_environment_and_policy, run_closed_loop
+from nh_mj.run.resolve import resolve
+
+BASE = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
+BASE.update(duration=0.5, render={"enabled": False})
+
+
+def _setup(**extra):
+    return resolve(parse_scenario({**BASE, **extra}, "realism.yaml"), "realism.yaml")
+
+
+def _records(setup) -> list:
+    steps: list = []
+    run_closed_loop(setup, steps.append)
+    return steps
+
+
+def test_latency_applies_what_the_law_asked_k_periods_earlier():
+    """fu2018 sends what it asks; with a delay of 3 control periods the voltage at the
+    motors (the record's V_applied) is the ask of 3 steps before, clipped to the supply,
+    and zero before the first arrives."""
+    steps = _records(_setup(realism=[{"kind": "latency", "steps": 3}]))
+    supply = 48.0
+    for k, step in enumerate(steps):
+        want = (0.0, 0.0) if k < 3 else tuple(
+            min(max(v, -supply), supply) for v in steps[k - 3].V)
+        assert step.V_applied == want, k
+    assert any(s.V != (0.0, 0.0) for s in steps[:3])  # the delay held a real ask back
+
+
+def test_the_law_sees_encoder_speeds():
+    """With 500-count encoders on the motor shafts, differenced over 2 periods of 1 ms,
+    the motor-shaft speeds the law sees are whole multiples of 2π/(500·2·1 ms) (rad/s),
+    and its body velocity is the no-slip kinematics of them."""
+    setup = _setup(realism=[{"kind": "encoders", "cpr": 500, "window": 2}])
+    steps = _records(setup)
+    quantum = 2 * math.pi / (500 * 2 * 1e-3)
+    omega = np.array([s.omega for s in steps[2:]])
+    np.testing.assert_allclose(omega / quantum, np.round(omega / quantum), atol=1e-9)
+    assert len(np.unique(omega)) > 20  # it moved
+
+
+def test_motor_driver_and_battery_reach_their_closed_form_steady_state():
+    """Constant 12 V asked of both motors of the robot with wheel damping b, through a
+    driver (R_on, dead time) on a battery (V_oc, R_int): it rolls straight, and after
+    15 electromechanical time constants current, wheel speed and bus voltage solve
+
+        n KN I = b ω,   V − 2 R_on I − f t_d V_bus = R I + Ka n ω,
+        V_bus = V_oc(SoC) − R_int · 2 (V/V_bus) I,
+
+    (fsolve). 1e-3 relative: the rolling radius is P less half the contact's penetration
+    (tests/test_robot_model.py's motor balance, 3e-4), and the SoC falls by < 1e-5."""
+    setup = _setup(duration=3.0, robot={"wheel_damping": 0.02},
+                   initial_state={"pose": [0.0, 0.0, 0.0]},
+                   realism=[{"kind": "driver", "r_on": 0.1, "dead_time": 2e-6},
+                            {"kind": "battery", "v_full": 48.0, "v_empty": 40.0,
+                             "r_internal": 0.5, "capacity": 5.0, "soc0": 0.5}])
+    env, _ = make_environment_and_policy(setup)
+    env.reset()
+    while not env.step(np.array([12.0, 12.0])).last():
+        pass
+    physics = env.physics
+    motor = setup.true_params.motors[0]
+    n, R, Ka, KN = motor.gear, motor.R, motor.Ka, motor.KN
+    b, f_td, v_oc = 0.02, 20e3 * 2e-6, 40.0 + 8.0 * 0.5
+
+    def equations(x):
+        current, w, bus = x
+        return [n * KN * current - b * w,
+                12.0 - 0.2 * current - f_td * bus - (R * current + Ka * n * w),
+                bus - v_oc + 0.5 * 2.0 * (12.0 / bus) * current]
+
+    current, w, bus = fsolve(equations, [0.1, 10.0, 44.0], xtol=1e-12)
+    assert np.abs(equations([current, w, bus])).max() < 1e-9
+    np.testing.assert_allclose(physics.motor_currents(), [current, current], rtol=1e-3)
+    np.testing.assert_allclose(physics.wheel_speeds(), [w, w], rtol=1e-3)
+    signals = env.task.drive_signals
+    assert signals["V_bus"][0] == pytest.approx(bus, rel=1e-3)
+    assert bus < v_oc - 0.01  # the sag is there, and measured
+    assert abs(physics.body_velocity()[1]) < 1e-6
+
+
+def test_a_battery_above_the_supply_is_refused_in_one_line():
+    with pytest.raises(ScenarioError, match=r"realism\[0\]\.v_full: 60 V is above the "
+                       r"supply, 48 V .*set motors.supply to at least it"):
+        _setup(realism=[{"kind": "battery", "v_full": 60.0, "v_empty": 40.0,
+                         "capacity": 1.0}])
+    with pytest.raises(ScenarioError, match=r"realism: not part of plant 'ideal'"):
+        parse_scenario({**BASE, "plant": "ideal", "realism": [{"kind": "latency"}]}, "x.yaml")
