@@ -14,7 +14,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from nh_mj.core.params import MotorParams, PlantParams
+from nh_mj.core.reference import Ellipse
+
 DT = 1e-3  # the batch engine's clock: one control instant for all robots
+TOL = 1e-12  # of the scale of a law's terms (each test derives its scale)
+STEPS = 200  # control steps a batch and its twins are compared over
+NOMINAL = PlantParams()
+LEFT = MotorParams(L=4e-3, R=1.2, Ka=0.055, KN=0.045, gear=6.0)  # a motor unlike the right
+CIRCLE = Ellipse(a=2.0, b=2.0, rate=1.0)  # the paper's reference
 
 
 class States:

@@ -22,21 +22,28 @@ import math
 
 import numpy as np
 import yaml
-from batch_twins import DT, States, Twins, actuator_scale, current_scale, engine_agrees, run
+from batch_twins import (
+    CIRCLE,
+    DT,
+    LEFT,
+    NOMINAL,
+    STEPS,
+    TOL,
+    States,
+    Twins,
+    actuator_scale,
+    current_scale,
+    engine_agrees,
+    run,
+)
 
 from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.fu2018_adaptive import FuAdaptiveController, FuAdaptiveOptions
 from nh_mj.core.fu2018_adaptive_batch import FuAdaptiveBatch
-from nh_mj.core.params import MotorParams, PlantParams
+from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import Ellipse, make_reference
 from nh_mj.io.lmi_cache import cached_design
 from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
-
-TOL = 1e-12
-STEPS = 200
-NOMINAL = PlantParams()
-LEFT = MotorParams(L=4e-3, R=1.2, Ka=0.055, KN=0.045, gear=6.0)
-CIRCLE = Ellipse(a=2.0, b=2.0, rate=1.0)
 
 
 def _controllers() -> list[FuAdaptiveController]:

@@ -23,23 +23,17 @@ import math
 
 import numpy as np
 import pytest
-from batch_twins import States
+from batch_twins import CIRCLE, DT, LEFT, NOMINAL, STEPS, TOL, States
 
 from nh_mj.core.controllers.base import ControllerContext
 from nh_mj.core.controllers.jiang_nijmeijer import JiangNijmeijerController
 from nh_mj.core.controllers.kanayama import KanayamaController
 from nh_mj.core.controllers.wheel_speed_loop import WheelSpeedLoopOptions
-from nh_mj.core.params import MotorParams, PlantParams
+from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import Ellipse, FigureEight, Line, Reference
 from nh_mj.core.wheel_speed_batch import WheelSpeedBatch
 
-TOL = 1e-12
 N = 7
-STEPS = 200
-DT = 1e-3  # the batch engine's clock: one control instant for all robots
-NOMINAL = PlantParams()
-LEFT = MotorParams(L=4e-3, R=1.2, Ka=0.055, KN=0.045, gear=6.0)
-CIRCLE = Ellipse(a=2.0, b=2.0, rate=1.0)
 LAWS = {"kanayama": KanayamaController, "jiang_nijmeijer": JiangNijmeijerController}
 GAINS = {"kanayama": ({"kx": 3.0, "ky": 2.0, "ktheta": 2.5}, {"kx": 1.0, "ky": 4.0,
                                                                 "ktheta": 4.0}),
