@@ -102,3 +102,37 @@ def test_a_battery_above_the_supply_is_refused_in_one_line():
                          "capacity": 1.0}])
     with pytest.raises(ScenarioError, match=r"realism: not part of plant 'ideal'"):
         parse_scenario({**BASE, "plant": "ideal", "realism": [{"kind": "latency"}]}, "x.yaml")
+
+
+BAD = {
+    "unknown kind": ([{"kind": "flux_capacitor"}], "realism[0].kind: must be 'battery', "
+                                                   "'current_sensor', 'driver', 'encoders', "
+                                                   "'latency', got 'flux_capacitor'"),
+    "unknown key": ([{"kind": "encoders", "cpr": 64, "bits": 8}],
+                    "realism[0].bits: unknown key"),
+    "given twice": ([{"kind": "latency"}, {"kind": "latency", "steps": 2}],
+                    "realism[1].kind: 'latency' is given twice (each element at most once)"),
+    "non-finite": ([{"kind": "driver", "r_on": float("nan")}],
+                   "realism[0].r_on: must be a finite number, got nan"),
+    "out of range": ([{"kind": "current_sensor", "gain_error": 2.0}],
+                     "realism[0].gain_error: must be <= 0.5, got 2.0"),
+    "empty battery": ([{"kind": "battery", "v_full": 12.0, "v_empty": 13.0, "capacity": 1.0}],
+                      "realism[0].v_empty: 13 V must be below v_full = 12 V"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_a_bad_realism_section_is_one_line_and_exit_2(tmp_path, case):
+    """As a user meets it: `nh-mj validate` in a subprocess, one line naming the file and
+    the key, exit 2, no traceback."""
+    import subprocess
+    import sys
+
+    realism, expected = BAD[case]
+    path = tmp_path / "x.yaml"
+    path.write_text(yaml.safe_dump({**BASE, "realism": realism}))
+    res = subprocess.run([sys.executable, "-m", "nh_mj.cli", "validate", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    assert lines[0].startswith(f"nh-mj: error: {path}: {expected}"), lines[0]

@@ -12,10 +12,10 @@ Elements (each off by default; :mod:`nh_mj.core.realism` registers them):
 
   (two switches conduct the current; during the dead time of each PWM period the
   current freewheels through the diodes against it). With ``motors.current_limit`` set,
-  the driver enforces it, as a driver's chopper does: V_m is limited to the window that
-  keeps the next sampled current within ±limit under the zero-order hold (exact for the
-  motor L İ + R I + Ka ω = V at constant ω: :func:`nh_mj.core.controllers.fu_bounds.
-  voltage_window`), with the true motor's constants.
+  the driver enforces it, as a driver's chopper does: V_m is limited to the window within
+  ±V_bus that keeps the next sampled current within ±limit under the zero-order hold
+  (exact for the motor L İ + R I + Ka ω = V at constant ω: :func:`hold_window`), with
+  the true motor's constants.
 - :class:`Battery`: the bus is V_bus = V_oc(SoC) − R_int·I_bus, shared by both motors,
   V_oc linear in the state of charge from ``v_empty`` to ``v_full``. The bus current is
   what the bridge draws, I_bus = Σ d_i I_i, so V_bus solves
@@ -36,11 +36,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from nh_mj.core.options import option
-from nh_mj.core.realism import RealismElement, register_element
+from nh_mj.core.realism import RealismElement, each_robots, register_element
 from nh_mj.core.signals import Signal
 
 
@@ -114,16 +115,24 @@ def bus_voltage(v_oc: np.ndarray, r_int: np.ndarray, V: np.ndarray,
     return bus, (d * current).sum(axis=0)
 
 
-def window(V: np.ndarray, limit: np.ndarray, R: np.ndarray, L: np.ndarray, Ka: np.ndarray,
-           omega: np.ndarray, current: np.ndarray, period: np.ndarray) -> np.ndarray:
-    """V (2, n) limited to the window that keeps the next sampled current within ±limit
-    under the zero-order hold over ``period`` at constant ω (the array form of
-    :func:`~nh_mj.core.controllers.fu_bounds.voltage_window`, without its supply bound,
-    applied after the bus's clip)."""
-    a = np.where(L > 0.0, np.exp(-R * period / np.where(L > 0.0, L, 1.0)), 0.0)
-    k = R / (1.0 - a)
-    return np.clip(V, Ka * omega + k * (-limit - a * current),
-                   Ka * omega + k * (limit - a * current))
+def hold_window(V: np.ndarray, lo: Any, hi: Any, kw: Any, a: Any, k: Any,
+                current: np.ndarray, limit: Any) -> np.ndarray:
+    """V (2, n) limited to the voltages within [lo, hi] whose zero-order hold keeps the
+    next sampled current within ±limit, for the motor L İ + R I + Ka ω = V at constant ω:
+    kw = Ka ω, a = e^(−R T/L), k = R/(1 − a) (I⁺ = a I + (1 − a)(V − Ka ω)/R). If no
+    voltage within [lo, hi] can, the bound of it nearest to them (the supply wins: it is
+    physical). The array form of :func:`~nh_mj.core.controllers.fu_bounds.voltage_window`,
+    element for element: np.where as its min and max, so that a NaN passes as there."""
+    a_i = a * current
+    c_lo = kw + k * (-limit - a_i)
+    c_hi = kw + k * (limit - a_i)
+    over, under = c_lo > hi, c_hi < lo            # (hi, hi), else (lo, lo), else:
+    lo_w = np.where(c_lo > lo, c_lo, lo)           # max(lo, c_lo)
+    hi_w = np.where(c_hi < hi, c_hi, hi)           # min(hi, c_hi)
+    lo, hi = (np.where(over, hi, np.where(under, lo, lo_w)),
+              np.where(over, hi, np.where(under, lo, hi_w)))
+    m = np.where(lo > V, lo, V)                    # min(max(V, lo), hi)
+    return np.where(hi < m, hi, m)
 
 
 @dataclass(frozen=True)
@@ -151,10 +160,7 @@ class DriveTrain:
         self.n = len(elements)
         self.c = constants
 
-        def of(cls: type) -> list:
-            return [next((e for e in es if isinstance(e, cls)), None) for es in elements]
-
-        lat, drv, bat = of(Latency), of(Driver), of(Battery)
+        lat, drv, bat = (each_robots(elements, cls) for cls in (Latency, Driver, Battery))
         self.delay = np.array([e.steps if e else 0 for e in lat], np.intp)
         self.r_on = np.array([e.r_on if e else 0.0 for e in drv])
         self.dead = np.array([e.pwm_frequency * e.dead_time if e else 0.0 for e in drv])
@@ -168,6 +174,11 @@ class DriveTrain:
         self.soc0 = np.array([e.soc0 if e else 1.0 for e in bat])
         self.limited = np.isfinite(constants.current_limit) & np.array(
             [e is not None for e in drv])
+        # the hold's constants of the true motors (hold_window), once
+        c = constants
+        self.a = np.where(c.L > 0.0, np.exp(-c.R * c.period / np.where(c.L > 0.0, c.L, 1.0)),
+                          0.0)
+        self.k = c.R / (1.0 - self.a)
         self.depth = int(self.delay.max(initial=0)) + 1
         self.reset()
 
@@ -194,9 +205,9 @@ class DriveTrain:
         Vm = np.clip(arrived, -bus, bus) - 2.0 * self.r_on[cols] * current \
             - self.dead[cols] * bus * np.sign(current)
         lim = self.limited[cols]
-        if lim.any():
-            held = window(Vm, c.current_limit[cols], c.R[:, cols], c.L[:, cols],
-                          c.Ka[:, cols], omega, current, c.period[cols])
+        if lim.any():  # within the bus, as a driver's output is
+            held = hold_window(Vm, -bus, bus, c.Ka[:, cols] * omega, self.a[:, cols],
+                               self.k[:, cols], current, c.current_limit[cols])
             Vm = np.where(lim, held, Vm)
         self.soc[cols] = np.where(self.has_battery[cols],
                                   soc - i_bus * c.period[cols] / (3600.0 * self.capacity[cols]),

@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from nh_mj.core.drive_train import hold_window
 from nh_mj.core.fu2018_batch import (
     _H,
     FuActuatorBatch,
@@ -259,19 +260,11 @@ class FuBoundedBatch(FuActuatorBatch):
         """V (2, n) within fu_bounds.voltage_window: ±supply, and, with a finite current
         bound, the voltages whose zero-order hold keeps the next current within it (if
         none within the supply does, the supply bound nearest to them)."""
-        lo, hi = self._neg_sup, self._sup
         if self._limited:
-            kw = self._Ka * omega
-            a_i = self._a * current
-            c_lo = kw + self._k_hold * (self._neg_limit - a_i)
-            c_hi = kw + self._k_hold * (self.current_bound - a_i)
-            over, under = c_lo > hi, c_hi < lo      # (hi, hi), else (lo, lo), else:
-            lo_w = np.where(c_lo > lo, c_lo, lo)     # max(lo, c_lo)
-            hi_w = np.where(c_hi < hi, c_hi, hi)     # min(hi, c_hi)
-            lo, hi = (np.where(over, hi, np.where(under, lo, lo_w)),
-                      np.where(over, hi, np.where(under, lo, hi_w)))
-        m = np.where(lo > V, lo, V)                  # min(max(V, lo), hi)
-        return np.where(hi < m, hi, m)
+            return hold_window(V, self._neg_sup, self._sup, self._Ka * omega, self._a,
+                               self._k_hold, current, self.current_bound)
+        m = np.where(self._neg_sup > V, self._neg_sup, V)  # min(max(V, lo), hi)
+        return np.where(self._sup < m, self._sup, m)
 
 
 def _hold(c: Any, i: int) -> tuple[float, float]:

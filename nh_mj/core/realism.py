@@ -18,8 +18,9 @@ declares the signals it records (:attr:`RealismElement.signals`), logged beside 
 from __future__ import annotations
 
 from abc import ABC
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, TypeVar
 
 from nh_mj.core.options import check_bounds
 from nh_mj.core.registry import registrar
@@ -38,6 +39,8 @@ class RealismElement(ABC):
         check_bounds(self)
 
 
+E = TypeVar("E", bound=RealismElement)
+
 ELEMENTS: dict[str, type[RealismElement]] = {}
 """Scenario ``realism[].kind`` → its class."""
 
@@ -47,6 +50,12 @@ register_element = registrar(
     lambda cls: None if getattr(cls, "chain", None) in ("drive", "sense")
     else "chain must be 'drive' or 'sense'")
 """``@register_element("battery")``: a realism element class under its scenario kind."""
+
+
+def each_robots(elements: Sequence[Sequence[RealismElement]],
+                cls: type[E]) -> list[E | None]:
+    """Each robot's element of class ``cls`` among its ``elements`` (None: it has none)."""
+    return [next((e for e in es if isinstance(e, cls)), None) for es in elements]
 
 
 def _register_shipped() -> None:

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from nh_mj.core.options import option
-from nh_mj.core.realism import RealismElement, register_element
+from nh_mj.core.realism import RealismElement, each_robots, register_element
 from nh_mj.core.robot_io import NOISE_CHUNK
 from nh_mj.core.signals import Signal
 
@@ -168,10 +168,7 @@ class SenseChain:
 
     def __init__(self, elements: Sequence[Sequence[RealismElement]], gear: np.ndarray,
                  period: np.ndarray, encoder) -> None:
-        def of(cls: type) -> list:
-            return [next((e for e in es if isinstance(e, cls)), None) for es in elements]
-
-        encoders, sensors = of(Encoders), of(CurrentSensor)
+        encoders, sensors = each_robots(elements, Encoders), each_robots(elements, CurrentSensor)
         self.encoders = EncoderBank(encoders, gear, period) if any(encoders) else None
         self.sensors = CurrentSensorBank(sensors, period) if any(sensors) else None
         self.encoder = encoder
