@@ -23,7 +23,7 @@ Units: rad, rad/s, A, Hz, s.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -167,7 +167,7 @@ class SenseChain:
     what the base measurement gave."""
 
     def __init__(self, elements: Sequence[Sequence[RealismElement]], gear: np.ndarray,
-                 period: np.ndarray, encoder) -> None:
+                 period: np.ndarray, encoder: Callable[[np.ndarray], np.ndarray]) -> None:
         encoders, sensors = each_robots(elements, Encoders), each_robots(elements, CurrentSensor)
         self.encoders = EncoderBank(encoders, gear, period) if any(encoders) else None
         self.sensors = CurrentSensorBank(sensors, period) if any(sensors) else None
