@@ -1,7 +1,7 @@
 """The ``nh-mj`` command: argument parsing, messages and exit codes, nothing else.
 
 Exit codes: 0 success; 1 the run diverged or a ``--check`` bound failed (compare: a law
-diverged or was refused); 2 bad input
+diverged or was refused; study: the page is not what its study.json renders to); 2 bad input
 (the message names the file, the key and the fix), or what a run needs is missing (no GL
 backend with ``render.optional: false``, no display for ``--viewer``); 130 interrupted
 (Ctrl-C).
@@ -308,6 +308,59 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from nh_mj.studies.render import check, render_dir
+    from nh_mj.studies.template import TemplateError
+
+    if args.render is not None:
+        try:
+            print(f"nh-mj: {render_dir(args.render)}")
+        except (OSError, ValueError, KeyError) as exc:  # TemplateError is a ValueError
+            return _fail(f"--render {args.render}: {exc}", EXIT_USAGE)
+        return EXIT_OK
+    from nh_mj.io.scenario import ScenarioError
+    from nh_mj.studies.spec import StudyError, load_study
+
+    try:
+        study = load_study(args.study)
+    except StudyError as exc:
+        return _fail(str(exc), EXIT_USAGE)
+    if args.check is not None:
+        problems = check(args.check, study.digest)
+        for problem in problems:
+            print(f"nh-mj: error: {problem}", file=sys.stderr)
+        if not problems:
+            print(f"nh-mj: {args.check}: the page is what its study.json renders to")
+        return EXIT_FAILED if problems else EXIT_OK
+    if args.workers < 1:
+        return _fail("--workers: must be at least 1", EXIT_USAGE)
+    from nh_mj.studies.engine import run_study, write_study
+
+    name = Path(args.study).stem + ("_short" if args.short else "")
+    out_dir = args.out if args.out is not None else Path("runs") / "studies" / name
+    runs_dir = args.runs if args.runs is not None else Path("runs") / "studies" / name
+    form = "short form" if args.short else "full form"
+    print(f"nh-mj: {args.study}: {study.spec.description} ({form}, "
+          f"{len(study.spec.runs)} run blocks)")
+
+    def done(block: dict) -> None:
+        print(f"  {block['id']}: {block['count']} runs, {block['wall_time_s']:.1f} s")
+
+    try:
+        doc = run_study(study, runs_dir, short=args.short, workers=args.workers,
+                        on_block=done)
+        json_path, page = write_study(doc, out_dir)
+    except (ScenarioError, TemplateError) as exc:  # a law a sweep's batch cannot build
+        return _fail(str(exc), EXIT_USAGE)
+    except KeyboardInterrupt:
+        return _fail(f"interrupted; the blocks' runs so far are in {runs_dir}",
+                     EXIT_INTERRUPTED)
+    for c in doc["claims"]:
+        print(f"  [{c['verdict']}] {c['id']}: {c['passed']} / {c['count']} rows pass")
+    print(f"  {json_path}, {page}")
+    return EXIT_OK
+
+
 def _no_plugins_flag(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plugins", action="store_true",
                    help="refuse a scenario or sweep whose plugins: would import Python files "
@@ -361,6 +414,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _no_plugins_flag(p)
     p.set_defaults(func=cmd_sweep)
+    p = sub.add_parser("study", help="run a study file (studies/*.yaml): study.json, and "
+                       "the page study.md rendered from it")
+    p.add_argument("study", help="a study YAML file (docs/studies.md)")
+    p.add_argument("--short", action="store_true",
+                   help="run the reduced form the file declares (short:), for CI")
+    p.add_argument("--out", type=Path,
+                   help="folder of study.json and study.md (default: runs/studies/<name>)")
+    p.add_argument("--runs", type=Path, help="folder of the compare and sweep outputs, one "
+                   "subfolder per run block (default: runs/studies/<name>)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="a sweep block's local worker processes (default: 1, in this process)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--render", type=Path, metavar="DIR",
+                      help="re-render DIR/study.md from DIR/study.json; nothing runs")
+    mode.add_argument("--check", type=Path, metavar="DIR",
+                      help="exit 1 unless DIR/study.md is what DIR/study.json renders to and "
+                           "that JSON was made from this study file; nothing runs")
+    _no_plugins_flag(p)
+    p.set_defaults(func=cmd_study)
     p = sub.add_parser("controllers", help="list the registered tracking laws")
     p.add_argument("--plugin", action="append", default=[], metavar="FILE.py",
                    help="also import this Python file (a user's law registers itself)")

@@ -133,14 +133,14 @@ def _run_cli_blocking_at(k: int, argv: list[str]) -> int:
     runner = _runner_module()
     original = runner.run_closed_loop
 
-    def run_closed_loop(setup, on_step, on_physics=None):
+    def run_closed_loop(setup, on_step, on_physics=None, on_realism=None):
         hook = block_at(k)
 
         def hooked(step):
             hook(step)
             on_step(step)
 
-        return original(setup, hooked, on_physics)
+        return original(setup, hooked, on_physics, on_realism)
 
     runner.run_closed_loop = run_closed_loop
     return main(argv)

@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 import yaml
 
+from nh_mj.core.metric_set import Records, offline_values
 from nh_mj.core.metrics import electrical_energy, tracking_metrics
 from nh_mj.core.plant import DivergenceError
 from nh_mj.core.signals import signal_array
@@ -51,6 +52,7 @@ CASES = {
     "payload": {"robot": {"payload": {"mass": 2.0, "offset": [0.05, 0.02, 0.0]}}},
     "low_friction": {"robot": {"wheel_friction": 0.5}},
     "wheel_damping": {"robot": {"wheel_damping": 0.02}},
+    "wheel_frictionloss": {"robot": {"wheel_frictionloss": 0.05, "wheel_damping": 0.005}},
     "supply_15V": {"motors": {"supply": 15.0}},
     "sensor_noise": {"controller": {"perfect_state": False},
                      "sensor_noise": {"seed": 7, "pose": [0.002, 0.002, 0.002],
@@ -81,6 +83,13 @@ CASES = {
          "cutoff": 300.0}]},
     "realism_kanayama": {"controller": {"kind": "kanayama"}, "realism": [
         {"kind": "encoders", "cpr": 256}, {"kind": "driver", "r_on": 0.1}]},
+    "odometry": {"realism": [
+        {"kind": "encoders", "cpr": 1024},
+        {"kind": "odometry", "gyro": True, "gyro_bias": 0.01, "gyro_noise": 0.005, "seed": 4},
+        {"kind": "pose_fixes", "rate": 20.0, "noise": [0.002, 0.002, 0.002], "delay": 3,
+         "gain": [0.5, 0.5, 0.5]}]},
+    "odometry_jiang": {"controller": {"kind": "jiang_nijmeijer"},
+                       "realism": [{"kind": "odometry"}]},
 }
 SAMPLE_TIMES = (0.0, 0.1, 0.35, 3.0)
 
@@ -104,14 +113,21 @@ def scenarios() -> list:
 
 
 @pytest.fixture(scope="module")
-def singles(scenarios) -> list[list]:
-    """Each scenario's single run: its records."""
+def single_runs(scenarios) -> list[tuple[list, list]]:
+    """Each scenario's single run: its records, and its /realism records (empty where it
+    has none)."""
     out = []
     for sc in scenarios:
         steps: list = []
-        run_closed_loop(resolve(sc), steps.append)
-        out.append(steps)
+        realism: list = []
+        run_closed_loop(resolve(sc), steps.append, on_realism=realism.append)
+        out.append((steps, realism))
     return out
+
+
+@pytest.fixture(scope="module")
+def singles(single_runs) -> list[list]:
+    return [steps for steps, _ in single_runs]
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["scalar", "vectorised"])
@@ -194,9 +210,24 @@ def test_online_metrics_equal_the_records_metrics(batch, singles):
             assert r.clipped_time == pytest.approx(clipped, rel=1e-12, abs=0.0)
     # the cases exercise what they are for
     by_name = dict(zip(CASES, result.robots, strict=True))
+    for name in ("sensor_noise", "kanayama_noisy", "odometry", "odometry_jiang"):
+        assert by_name[name].seen_error > 1e-4, name  # noise of 2 mm, or odometry's drift
+    assert by_name["paper_4s"].seen_error == 0.0 and by_name["realism"].seen_error == 0.0
     assert by_name["supply_15V"].clipped_time > 0.0 and by_name["paper_4s"].clipped_time == 0.0
     assert by_name["paper_4s"].settling[0] is not None and by_name["paper_4s"].settling[1] is None
     assert by_name["mismatch_500Hz"].records == 301
+
+
+def test_the_error_of_the_pose_the_law_saw_equals_the_single_runs(batch, single_runs):
+    """pose_seen_err online (the batch's accumulator) and offline (the single run's
+    /realism records against its records): the same max, exactly without vectorisation
+    (a max of the same numbers), to the vectorised trajectories' 1e-9 with it."""
+    vectorised, result = batch
+    for name, r, (steps, realism) in zip(CASES, result.robots, single_runs, strict=True):
+        seen = [x.q_seen for x in realism] if realism and hasattr(realism[0], "q_seen") \
+            else False
+        expected = offline_values(Records.of(steps, "completed", 0.0, seen))["pose_seen_err"]
+        assert _close(r.seen_error, expected, vectorised), name
 
 
 def test_expect_checks_equal_the_runners(batch, scenarios, singles):

@@ -107,6 +107,31 @@ def test_latency_delays_by_whole_control_periods():
     np.testing.assert_array_equal(only, zero)
 
 
+def test_a_fractional_and_jittered_latency_applies_the_period_mean_of_the_delayed_command():
+    """Delay d = steps + fraction + jitter·u (u the seeded generator's uniform draws, one
+    per step): over period k the driver gets the mean of the command delayed by d·T,
+    (1 − φ)·V(k − m) + φ·V(k − m − 1) with m = ⌊d⌋, φ = d − m (zero before the first
+    send), the same operations here, so exactly; a whole delay is unchanged by it."""
+    lats = [Latency(steps=1, fraction=0.25), Latency(steps=0, fraction=0.5, jitter=0.75,
+                                                     seed=3), Latency(steps=2)]
+    train = DriveTrain([[e] for e in lats], _constants(3))
+    sent = [0.1 * np.arange(6.0).reshape(2, 3) + k for k in range(40)]  # within the supply
+    out = [train.applied(V, np.zeros((2, 3)), np.zeros((2, 3))) for V in sent]
+    u = np.random.default_rng(3).random(64)
+
+    def at(k: int, col: int) -> np.ndarray:
+        return sent[k][:, col] if k >= 0 else np.zeros(2)
+
+    for k in range(40):
+        for col, e in enumerate(lats):
+            d = e.steps + e.fraction + e.jitter * (u[k] if col == 1 else 0.0)
+            m = math.floor(d)
+            phi = d - m
+            want = (1.0 - phi) * at(k - m, col) + phi * at(k - m - 1, col) if phi > 0 \
+                else at(k - m, col)
+            np.testing.assert_array_equal(out[k][:, col], want)
+
+
 def test_driver_terminal_voltage_is_its_formula():
     """V_m = clip(V, ±V_bus) − 2 R_on I − f_pwm t_dead V_bus sign(I), term by term (the
     same floating-point operations, so exactly)."""

@@ -156,6 +156,24 @@ def test_reset_equals_fresh_controllers_and_construction_takes_their_state():
     _run(resumed, twins, scale, states, range(50, 100))
 
 
+def test_a_batch_of_controllers_only_some_of_them_mid_run():
+    """Robots 0, 2 and 4 step alone first: a batch then built from all seven goes on from
+    their estimates and last rates and starts the others afresh."""
+    scale = _Scale()
+    twins = Twins(_controllers(), scale, TOL)
+    states = States(twins.controllers, seed=7)
+    for k in range(20):
+        qv, current, omega = states.at(k, k * DT)
+        for i in (0, 2, 4):
+            c = twins.controllers[i]
+            scale(c, c.step(k * DT, tuple(qv[:3, i].tolist()), tuple(qv[3:, i].tolist()),
+                            tuple(current[:, i].tolist()), tuple(omega[:, i].tolist())))
+    batch = FuAdaptiveBatch(twins.controllers)
+    assert batch._known.tolist() == [True, False, True, False, True, False, False]
+    _run(batch, twins, scale, states, range(20, 60))
+    assert twins.worst <= TOL
+
+
 def test_a_mujoco_batch_runs_vectorised_as_robot_by_robot():
     """The paper's circle with a 20 % back-EMF mismatch and the adaptive law (fast
     adaptation, so the estimates move within the run) from three starts (one ending

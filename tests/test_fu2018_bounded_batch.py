@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 from batch_twins import (
     CIRCLE,
+    DT,
     LEFT,
     NOMINAL,
     STEPS,
@@ -180,6 +181,28 @@ def test_reset_equals_fresh_controllers_and_shared_parameters_broadcast():
     run(shared, twins, States([c] * 7, seed=4, spread=0.15, start=4.0), range(50))
     assert twins.worst <= TOL
     assert FuBoundedBatch(_controllers()).nbytes > 0
+
+
+def test_a_robot_gets_the_same_numbers_in_a_batch_of_any_size(monkeypatch):
+    """64 copies of the seven laws on tiled states near the reference: every column the
+    small batch's bit for bit. A saturation is computed on its bent columns alone, or on
+    all columns when few are linear (module fu2018_bounded_batch): in the large batch
+    both happen, in the small one only the second."""
+    import nh_mj.core.fu2018_bounded_batch as module
+
+    gathered = []
+    flatnonzero = np.flatnonzero
+    monkeypatch.setattr(module.np, "flatnonzero", lambda a: gathered.append(a.size)
+                        or flatnonzero(a))
+    small, big = FuBoundedBatch(_controllers()), FuBoundedBatch(_controllers() * 64)
+    states = States(_controllers(), seed=6, spread=0.0, start=0.3, current=5.0)
+    for k in range(60):
+        step = states.at(k, k * DT)
+        tiled = [np.tile(a, 64) for a in step]
+        for a, b in zip(small.evaluate_batch(k * DT, *step),
+                        big.evaluate_batch(k * DT, *tiled), strict=True):
+            np.testing.assert_array_equal(np.tile(a, 64), b)
+    assert set(gathered) == {7 * 64} and 20 < len(gathered) < 2 * 60 - 20, len(gathered)
 
 
 def test_a_mujoco_batch_runs_vectorised_as_robot_by_robot():

@@ -95,6 +95,31 @@ def test_motor_driver_and_battery_reach_their_closed_form_steady_state():
     assert abs(physics.body_velocity()[1]) < 1e-6
 
 
+def test_coulomb_and_viscous_shaft_friction_reach_their_closed_form_steady_state():
+    """Constant 12 V on both motors of the robot with wheel shafts of viscous damping b and
+    dry friction τ_c (``robot.wheel_frictionloss``, MuJoCo's joint frictionloss): it rolls
+    straight and settles where n KN I = b ω + τ_c and V = R I + Ka n ω, a linear system
+    solved here in closed form. The dry friction's constraint force saturates at τ_c
+    while the wheel turns, so the balance is exact but for the rolling radius (1e-3, as
+    above)."""
+    b, tau = 0.02, 0.05
+    setup = _setup(duration=3.0, robot={"wheel_damping": b, "wheel_frictionloss": tau},
+                   initial_state={"pose": [0.0, 0.0, 0.0]})
+    env, _ = make_environment_and_policy(setup)
+    env.reset()
+    while not env.step(np.array([12.0, 12.0])).last():
+        pass
+    motor = setup.true_params.motors[0]
+    n, R, Ka, KN = motor.gear, motor.R, motor.Ka, motor.KN
+    w = (12.0 - R * tau / (n * KN)) / (R * b / (n * KN) + Ka * n)
+    current = (b * w + tau) / (n * KN)
+    np.testing.assert_allclose(env.physics.motor_currents(), [current, current], rtol=1e-3)
+    np.testing.assert_allclose(env.physics.wheel_speeds(), [w, w], rtol=1e-3)
+    # without the dry friction the current would be 10 tolerances away: it is measured
+    viscous = b * 12.0 / (R * b + Ka * KN * n * n)
+    assert abs(current - viscous) > 10 * 1e-3 * current
+
+
 def test_a_battery_above_the_supply_is_refused_in_one_line():
     with pytest.raises(ScenarioError, match=r"realism\[0\]\.v_full: 60 V is above the "
                        r"supply, 48 V .*set motors.supply to at least it"):
@@ -107,7 +132,14 @@ def test_a_battery_above_the_supply_is_refused_in_one_line():
 BAD = {
     "unknown kind": ([{"kind": "flux_capacitor"}], "realism[0].kind: must be 'battery', "
                                                    "'current_sensor', 'driver', 'encoders', "
-                                                   "'latency', got 'flux_capacitor'"),
+                                                   "'latency', 'odometry', 'pose_fixes', "
+                                                   "got 'flux_capacitor'"),
+    "fixes without odometry": ([{"kind": "pose_fixes"}],
+                               "realism[0].kind: 'pose_fixes' works on 'odometry'; add "
+                               "{kind: odometry} to realism"),
+    "fix noise out of range": ([{"kind": "odometry"}, {"kind": "pose_fixes",
+                                                       "noise": [0.1, -1.0, 0.0]}],
+                               "realism[1].noise[1]: must be >= 0, got -1.0"),
     "unknown key": ([{"kind": "encoders", "cpr": 64, "bits": 8}],
                     "realism[0].bits: unknown key"),
     "given twice": ([{"kind": "latency"}, {"kind": "latency", "steps": 2}],
@@ -136,3 +168,21 @@ def test_a_bad_realism_section_is_one_line_and_exit_2(tmp_path, case):
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert lines[0].startswith(f"nh-mj: error: {path}: {expected}"), lines[0]
+
+
+def test_the_documented_examples_are_valid_scenarios():
+    """Each YAML example of docs/realism.md, merged into the paper's scenario, validates
+    and names the elements it shows (a YAML 1.1 trap, such as a key ``on`` read as the
+    boolean true, would fail here)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "realism.md").read_text()
+    blocks = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        example = yaml.safe_load(block)
+        data = {**BASE, **example, "motors": {**BASE.get("motors", {}),
+                                              **example.get("motors", {})}}
+        scenario = parse_scenario(data, "docs/realism.md")
+        assert [e.kind for e in scenario.realism] == [e["kind"] for e in example["realism"]]

@@ -16,7 +16,7 @@ GEAR = np.array([[5.0], [6.0]])
 
 
 @pytest.mark.parametrize("enc", [Encoders(cpr=64), Encoders(cpr=500, window=4),
-                                 Encoders(cpr=2048, on="wheel", window=2)],
+                                 Encoders(cpr=2048, shaft="wheel", window=2)],
                          ids=["motor-64", "motor-500-w4", "wheel-2048-w2"])
 def test_encoder_speed_is_within_one_count_per_window(enc):
     """Wheels at constant speeds (1.3 and −0.7 rad/s, an irrational phase): after the
@@ -33,7 +33,7 @@ def test_encoder_speed_is_within_one_count_per_window(enc):
         if k >= enc.window:
             errors.append(speed[:, 0] - (GEAR * wheel)[:, 0])
     errors = np.array(errors)
-    count = 2 * math.pi / (enc.cpr * enc.window * T) * (GEAR[:, 0] if enc.on == "wheel"
+    count = 2 * math.pi / (enc.cpr * enc.window * T) * (GEAR[:, 0] if enc.shaft == "wheel"
                                                          else np.ones(2))
     assert np.all(np.abs(errors) <= count * (1 + 1e-9))
     assert np.all(np.abs(errors).max(axis=0) >= count / 3)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from nh_mj.core.signals import tracking_error
 from nh_mj.io.scenario import SCENARIO_DIR, parse_scenario
 from nh_mj.run.loop import make_environment_and_policy
 from nh_mj.run.resolve import resolve
@@ -164,16 +165,27 @@ def test_the_ideal_plant_measures_through_the_same_sensors():
     perfect-state run's to rounding (the ideal plant's encoders invert its own wheel
     kinematics: ~1e-15 relative per step, kept small by the contracting loop: 1e-9);
     with noise the law's pose is the truth plus the first draw of the seeded generator at
-    t = 0 exactly, a rerun is identical bit for bit, and another seed differs."""
+    t = 0 exactly, while the record keeps the true pose and its error (the law's error
+    corrected by what it mis-measured: equal to the truth's to rounding, 1e-15 m); a rerun
+    is identical bit for bit, and another seed differs."""
     from nh_mj.run.loop import run_closed_loop
 
     data = yaml.safe_load((SCENARIO_DIR / "fu2018_circle.yaml").read_text())
     data.update(plant="ideal", duration=0.3, render={"enabled": False})
+    seen: list = []  # the poses the law was given, for the last run of records()
 
     def records(**extra) -> list:
         steps: list = []
-        run_closed_loop(resolve(parse_scenario({**data, **extra}, "ideal.yaml")),
-                        steps.append)
+        setup = resolve(parse_scenario({**data, **extra}, "ideal.yaml"))
+        law = setup.controller.step
+        seen.clear()
+
+        def step(t, q, *args):
+            seen.append(q)
+            return law(t, q, *args)
+
+        setup.controller.step = step
+        run_closed_loop(setup, steps.append)
         return steps
 
     perfect = records()
@@ -183,8 +195,11 @@ def test_the_ideal_plant_measures_through_the_same_sensors():
     noise = {"seed": 3, "pose": [0.01, 0.01, 0.01], "motor_speed": 0.5, "current": 0.05}
     noisy = records(controller={"perfect_state": False}, sensor_noise=noise)
     z = np.random.default_rng(3).standard_normal(9)
-    np.testing.assert_array_equal(noisy[0].q, np.array(data["initial_state"]["pose"])
-                                  + 0.01 * z[:3])
+    pose0 = np.array(data["initial_state"]["pose"])
+    np.testing.assert_array_equal(seen[0], pose0 + 0.01 * z[:3])
+    np.testing.assert_array_equal(noisy[0].q, pose0)
+    for s in noisy:
+        np.testing.assert_allclose(s.e, tracking_error(s.q, s.qd), rtol=0, atol=1e-14)
     assert [s.V for s in records(controller={"perfect_state": False},
                                  sensor_noise=noise)] == [s.V for s in noisy]
     other = records(controller={"perfect_state": False}, sensor_noise={**noise, "seed": 4})

@@ -19,7 +19,11 @@ in this process against the same sweep on a LocalCluster of two worker processes
 already running (its start-up is not counted), wall time, interleaved (target >= 1.7x).
 
     python tools/bench_sweep.py [--sizes 64 256 1024] [--duration 2] [--repeats 3]
-                                [--sweep-runs 1024]
+                                [--sweep-runs 1024] [--realism] [--no-workers]
+
+``--realism`` adds the batched loop with every realism element on (battery, driver with
+its current limit, latency, encoders, current sensor, odometry with a gyro, fixes), on
+the same robots, interleaved with the rest (target, issue 18: >= 70 % of it with none).
 """
 
 from __future__ import annotations
@@ -46,17 +50,35 @@ def timed(work: Callable[[], object]) -> dict[str, float]:
     return {k: clock() - start[k] for k, clock in CLOCKS.items()}
 
 
-def robots(setup, n: int, duration: float) -> list[RobotSpec]:
+def every_element() -> tuple:
+    """Every realism element on (docs/realism.md): what the throughput with them is
+    measured with (the robots share the noise seeds; the cost does not depend on them)."""
+    from nh_mj.core.drive_train import Battery, Driver, Latency
+    from nh_mj.core.pose_estimate import Odometry, PoseFixes
+    from nh_mj.core.sense_chain import CurrentSensor, Encoders
+
+    return (Battery(v_full=48.0, v_empty=42.0, r_internal=0.2, capacity=5.0),
+            Driver(r_on=0.05, dead_time=1e-6), Latency(steps=1), Encoders(cpr=1024),
+            CurrentSensor(gain_error=0.01, offset=0.02, noise=0.05, seed=1, bits=12,
+                          full_scale=30.0, cutoff=1000.0),
+            Odometry(gyro=True, gyro_noise=0.01, seed=2),
+            PoseFixes(rate=10.0, noise=(0.005, 0.005, 0.005), delay=10))
+
+
+def robots(setup, n: int, duration: float, realism: tuple = ()) -> list[RobotSpec]:
     rng = np.random.default_rng(0)
     x0, y0, th0 = setup.scenario.initial_state.pose
+    limit = 15.0 if realism else float("inf")  # a driver element enforces it
     return [RobotSpec(setup.controller, duration=duration, abort_error=10.0,
                       pose=(x0 + rng.uniform(-0.2, 0.2), y0 + rng.uniform(-0.2, 0.2),
-                            th0 + rng.uniform(-0.2, 0.2))) for _ in range(n)]
+                            th0 + rng.uniform(-0.2, 0.2)), realism=realism,
+                      current_limit=limit) for _ in range(n)]
 
 
-def batched(setup, n: int, duration: float) -> tuple[dict[str, float], dict]:
+def batched(setup, n: int, duration: float, realism: tuple = ()
+            ) -> tuple[dict[str, float], dict]:
     """(robot-steps/s by clock, bytes per robot); the run only, not its construction."""
-    run = BatchRun(setup.model, robots(setup, n, duration), nthread=1)
+    run = BatchRun(setup.model, robots(setup, n, duration, realism), nthread=1)
     out = {}
     seconds = timed(lambda: out.setdefault("result", run.run()))
     result = out["result"]
@@ -115,6 +137,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--singles", type=int, default=4, help="single runs per repeat")
     ap.add_argument("--sweep-runs", type=int, default=1024, help="runs of the worker test")
+    ap.add_argument("--realism", action="store_true",
+                    help="also the batched loop with every realism element on (target: "
+                         ">= 70 %% of it with none, issue 18)")
+    ap.add_argument("--no-workers", action="store_true", help="skip the worker test")
     args = ap.parse_args()
     scenario, _ = load_scenario(SCENARIO_DIR / "fu2018_circle.yaml")
     scenario = scenario.model_copy(update={"duration": args.duration})
@@ -126,6 +152,9 @@ def main() -> None:
         for n in args.sizes:
             rate, sizes[n] = batched(setup, n, args.duration)
             samples.setdefault(f"batch{n}", []).append(rate)
+            if args.realism:
+                samples.setdefault(f"real{n}", []).append(
+                    batched(setup, n, args.duration, every_element())[0])
             samples.setdefault(f"phys{n}", []).append(physics_only(setup, n, args.duration))
             samples.setdefault(f"law{n}", []).append(law_only(setup, n))
         samples.setdefault("single", []).append(singles(setup, args.singles))
@@ -149,11 +178,18 @@ def main() -> None:
             law = best(f"law{n}", clock)
             print(f"  {n:5d} {b:10.0f} ({1e6 / b:5.2f} µs) {p:10.0f} ({1e6 / p:5.2f} µs) "
                   f"{b / p:7.0%} {b / single:6.1f} {law:13.3f}")
+        if args.realism:
+            print("  every realism element on (tools/bench_sweep.py every_element): "
+                  "robot-steps/s, of the same batch with none")
+            for n in args.sizes:
+                r, b = best(f"real{n}", clock), best(f"batch{n}", clock)
+                print(f"  {n:5d} {r:10.0f} ({1e6 / r:5.2f} µs) {r / b:7.0%}")
     print(f"\nbytes per robot (N = {args.sizes[-1]}):")
     for key, value in sizes[args.sizes[-1]].items():
         print(f"  {key:36s} {value:8.0f}")
     print("\ntargets at N >= 256: >= 75 % of (a), >= 10x (b)")
-    workers(args.sweep_runs, args.duration, args.repeats)
+    if not args.no_workers:
+        workers(args.sweep_runs, args.duration, args.repeats)
 
 
 def workers(runs: int, duration: float, repeats: int) -> None:

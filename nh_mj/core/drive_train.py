@@ -3,8 +3,11 @@ battery, for N robots as columns (averaged over a PWM period, held over a contro
 
 Elements (each off by default; :mod:`nh_mj.core.realism` registers them):
 
-- :class:`Latency`: the voltages the law sends reach the driver ``steps`` control periods
-  later (zero before the first arrives).
+- :class:`Latency`: the voltages the law sends reach the driver d = steps + fraction +
+  jitter·u control periods later (u uniform in [0, 1), drawn per step; zero before the
+  first arrives). Over each control period the driver gets the period's mean of the
+  delayed command, (1 − φ)·V_(k−m) + φ·V_(k−m−1) with m = ⌊d⌋, φ = d − m: the new command
+  takes over φ of the way through the period, averaged over it as the PWM is.
 - :class:`Driver`: an averaged H-bridge on the bus voltage V_bus. The duty cycle is
   d = V/V_bus clipped to ±1; the motor's terminals see
 
@@ -42,17 +45,24 @@ import numpy as np
 
 from nh_mj.core.options import option
 from nh_mj.core.realism import RealismElement, each_robots, register_element
+from nh_mj.core.robot_io import NOISE_CHUNK
 from nh_mj.core.signals import Signal
 
 
 @register_element("latency")
 @dataclass(frozen=True, kw_only=True)
 class Latency(RealismElement):
-    """A delay of whole control periods between the measurement and the applied voltage."""
+    """A delay between the measurement and the applied voltage: whole control periods,
+    a fraction of one (computation time) and a seeded jitter."""
 
     chain = "drive"
-    steps: int = option(1, "control periods between a measurement and the voltage the "
-                        "law computes from it reaching the driver", ge=1, le=1000)
+    steps: int = option(1, "whole control periods between a measurement and the voltage "
+                        "the law computes from it reaching the driver", ge=0, le=1000)
+    fraction: float = option(0.0, "a further fraction of a control period (computation "
+                             "time)", ge=0.0, lt=1.0)
+    jitter: float = option(0.0, "a further fraction of a period drawn per step, uniform in "
+                           "[0, jitter)", ge=0.0, lt=1.0)
+    seed: int = option(0, "of the jitter's generator (numpy's default_rng)", ge=0)
 
 
 @register_element("driver")
@@ -162,6 +172,10 @@ class DriveTrain:
 
         lat, drv, bat = (each_robots(elements, cls) for cls in (Latency, Driver, Battery))
         self.delay = np.array([e.steps if e else 0 for e in lat], np.intp)
+        self.fraction = np.array([e.fraction if e else 0.0 for e in lat])
+        self.jitter = np.array([e.jitter if e else 0.0 for e in lat])
+        self.seeds = [e.seed if e else 0 for e in lat]
+        self.blends = bool(np.any(self.fraction > 0.0) or np.any(self.jitter > 0.0))
         self.r_on = np.array([e.r_on if e else 0.0 for e in drv])
         self.dead = np.array([e.pwm_frequency * e.dead_time if e else 0.0 for e in drv])
         self.has_battery = np.array([e is not None for e in bat])
@@ -179,13 +193,17 @@ class DriveTrain:
         self.a = np.where(c.L > 0.0, np.exp(-c.R * c.period / np.where(c.L > 0.0, c.L, 1.0)),
                           0.0)
         self.k = c.R / (1.0 - self.a)
-        self.depth = int(self.delay.max(initial=0)) + 1
+        # the delay is below steps + 2: the queue holds the sends of steps + 2 periods ago
+        self.depth = int(self.delay.max(initial=0)) + (3 if self.blends else 1)
         self.reset()
 
     def reset(self) -> None:
         """A new run: full buffers of zeros, the batteries at their initial charge."""
         self.queue = np.zeros((self.depth, 2, self.n))  # queue[j]: sent j steps ago
         self.head = 0
+        self.rngs = [np.random.default_rng(seed) for seed in self.seeds]
+        self.j = 0
+        self.draws = np.zeros((self.n, NOISE_CHUNK))
         self.soc = self.soc0.copy()
         self.signals: dict[str, np.ndarray] = {}
 
@@ -197,8 +215,20 @@ class DriveTrain:
         c = self.c
         self.head = (self.head + 1) % self.depth
         self.queue[self.head][:, cols] = V
-        delay = self.delay[cols]
-        arrived = self.queue[(self.head - delay) % self.depth, :, np.arange(self.n)[cols]].T
+        idx = np.arange(self.n)[cols]
+        if self.blends:
+            k, self.j = self.j % NOISE_CHUNK, self.j + 1
+            if k == 0:  # a chunk of draws per robot at once, as the sensors' noise
+                for i in idx:
+                    self.draws[i] = self.rngs[i].random(NOISE_CHUNK)
+            d = self.delay[idx] + self.fraction[idx] + self.jitter[idx] * self.draws[idx, k]
+            m = np.floor(d).astype(np.intp)
+            phi = d - m
+            newer = self.queue[(self.head - m) % self.depth, :, idx].T
+            older = self.queue[(self.head - m - 1) % self.depth, :, idx].T
+            arrived = np.where(phi > 0.0, (1.0 - phi) * newer + phi * older, newer)
+        else:
+            arrived = self.queue[(self.head - self.delay[idx]) % self.depth, :, idx].T
         soc = self.soc[cols]
         v_oc = self.v_empty[cols] + (self.v_full[cols] - self.v_empty[cols]) * soc
         bus, i_bus = bus_voltage(v_oc, self.r_int[cols], arrived, current)

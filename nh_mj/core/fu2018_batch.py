@@ -229,6 +229,9 @@ class FuLevelsBatch:
 
     def _check_rows(self, qv: np.ndarray, current: np.ndarray, omega: np.ndarray) -> None:
         """ValueError unless qv is (5, n) and current, omega (2, n)."""
+        n = self.n
+        if qv.shape == (5, n) and current.shape == omega.shape == (2, n):
+            return
         for name, a, rows in (("qv", qv, 5), ("current", current, 2), ("omega", omega, 2)):
             if a.shape != (rows, self.n):
                 raise ValueError(f"{name} must have shape ({rows}, {self.n}), got {a.shape}")
@@ -341,6 +344,10 @@ class FuLevelsBatch:
         if not step:
             return x1d, x2d, x3d, u1d, u2d, u1dd, u2dd
         h = _H
+        if not isinstance(x1d, np.ndarray):          # one reference: Python complex numbers
+            return (complex(x1d, h * x1dd), complex(x2d, h * x2dd), complex(x3d, h * x3dd),
+                    complex(u1d, h * u1dd), complex(u2d, h * u2dd),
+                    complex(u1dd, h * u1ddd), complex(u2dd, h * u2ddd))
         return (_cplx(x1d, h * x1dd), _cplx(x2d, h * x2dd), _cplx(x3d, h * x3dd),
                 _cplx(u1d, h * u1dd), _cplx(u2d, h * u2dd),
                 _cplx(u1dd, h * u1ddd), _cplx(u2dd, h * u2ddd))

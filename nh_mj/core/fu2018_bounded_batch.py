@@ -20,8 +20,11 @@ equal in all is one Python float (broadcast). Each distinct (reference, origin) 
 sampled once per call, shifted to its origin by the scalar
 :func:`~nh_mj.core.controllers.fu_bounds.shifted_sample` itself. Stateless.
 
-Arithmetic. A saturation is computed only for the robots whose argument lies beyond its
-linear zone (elsewhere σ(s) = s, σ' = 1, as the scalar). There the complex functions are
+Arithmetic. A saturation is computed for the robots whose argument lies beyond its
+linear zone (elsewhere σ(s) = s, σ' = 1, as the scalar): on their columns alone, or, when
+few robots are linear, on all columns, the linear ones' values then discarded (which
+saves the gathers; the same operations on each element either way, so the same bits,
+tests/test_fu2018_bounded_batch.py). There the complex functions are
 built from real ones as CPython's cmath computes them for a tiny imaginary part b (|b| ~
 h·|ṡ| < 1e-8: cos b = 1, sin b = tan b = b exactly, and b² vanishes next to 1):
 cosh(a + ib) = cosh a + i b sinh a, tanh(a + ib) = tanh a + i (b sech a) sech a,
@@ -38,8 +41,13 @@ within 1.1e-15 of the scale of their terms (95 % of them bit for bit), e bit for
 
 Speed (one thread, tools/bench_batch_laws.py, the 2-core development machine): at N = 256,
 1.8 µs per robot-step at 48 V (2.4 µs at 12 V with an 8 A limit, where the clamp and the
-window act), against 53 µs for the scalar law; 0.65 µs at N = 1024, 5.6 µs at N = 64. A
-call's fixed cost, a few hundred numpy operations, is about 350 µs.
+window act), against 53 µs for the scalar law; 0.65 µs at N = 1024, 5.6 µs at N = 64;
+since then some 5 % less at N = 256, at both supplies, and in the fixed cost (side by side
+with that form on a loaded machine; the same numbers bit for bit), from stacking (the
+clamp's lower and upper bounds as one array, each saturation's knee and scale picked by
+one np.where) and working in place. A call's fixed cost, some
+250 numpy operations (each ~1 µs whatever its size) and the reference's sampling, is
+about 300 µs: most of the time at N = 256.
 """
 
 from __future__ import annotations
@@ -55,59 +63,97 @@ from nh_mj.core.fu2018_batch import (
     FuActuatorBatch,
     Param,
     _col2,
-    _cplx,
     heading_wrap_rows,
 )
 
 _FLAT = 350.0  # smooth_sat: beyond it tanh is 1 and sech² 0 (cosh would overflow)
+# robots: gathering a saturation's bent columns and scattering them back costs about what
+# its ~30 operations cost on this many more columns (so fewer linear ones are computed along)
+_GATHER = 128
 
 
-def _at(p: Param, idx: np.ndarray) -> Param:
-    """The robots ``idx`` of a per-robot parameter row (a shared float as it is)."""
-    return p[idx] if isinstance(p, np.ndarray) else p
+def _cols(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """The robots ``idx`` of a (2, n) parameter pair (a shared (2, 1) one as it is)."""
+    return p[:, idx] if p.shape[1] > 1 else p
 
 
-def saturation_knees(r: Param, lo: Param, hi: Param) -> tuple[Param, ...]:
-    """(knee_lo, knee_hi, c_lo, c_hi) of smooth_sat onto (lo, hi) with linear fraction r:
-    the linear zone [r lo, r hi] and the tanh scales (1 − r)·lo, (1 − r)·hi."""
-    return r * lo, r * hi, (1.0 - r) * lo, (1.0 - r) * hi
+def saturation_knees(r: Param, lo: Param, hi: Param) -> tuple[Any, ...]:
+    """(knee_lo, knee_hi, (knee_lo, c_lo), (knee_hi, c_hi)) of smooth_sat onto (lo, hi)
+    with linear fraction r: the linear zone [r lo, r hi] and, stacked with each knee as
+    (2, 1) or (2, n) rows, the tanh scales c = (1 − r)·lo, (1 − r)·hi (one np.where picks
+    both for every robot)."""
+    knee_lo, knee_hi = r * lo, r * hi
+    return knee_lo, knee_hi, _col2(knee_lo, (1.0 - r) * lo), _col2(knee_hi, (1.0 - r) * hi)
 
 
-def smooth_sat_rows(s: np.ndarray, knees: tuple[Param, ...]) -> tuple[np.ndarray, Any]:
-    """fu_bounds.smooth_sat of the complex row s (n,) with each robot's
-    :func:`saturation_knees`: (σ(s), σ'(s)), σ' the float 1.0 when every robot is in its
-    linear zone, else a complex row (module docstring: the cmath functions on pairs)."""
-    knee_lo, knee_hi, c_lo, c_hi = knees
-    sr = s.real
-    above = sr > knee_hi
-    bent = np.flatnonzero(above | (sr < knee_lo))
-    if not bent.size:
-        return s, 1.0
-    up = above[bent]
-    knee = np.where(up, _at(knee_hi, bent), _at(knee_lo, bent))
-    c = np.where(up, _at(c_hi, bent), _at(c_lo, bent))
-    sb = s[bent]
-    a = (sb.real - knee) / c                     # z = (s − knee) / c, by parts as CPython
-    b = sb.imag / c
+def _bent_sat(s: np.ndarray, above: np.ndarray, low: np.ndarray, high: np.ndarray,
+              along: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(σ(s), σ'(s)) of smooth_sat beyond the linear zone, for the complex row s (m,),
+    ``above`` its robots beyond the upper knee (else the lower), ``low``, ``high`` their
+    (knee, c) rows (module docstring: the cmath functions on pairs). ``along``: robots
+    within their zones are computed along, for values to discard (their a ≤ 0 is kept
+    above −_FLAT, where cosh does not overflow)."""
+    knee, c = np.where(above, high, low)
+    a = s.real - knee                            # z = (s − knee) / c, by parts as CPython
+    a /= c
+    b = s.imag / c
     flat = a > _FLAT
-    a = np.minimum(a, _FLAT)
+    flats = np.count_nonzero(flat)
+    if flats:
+        np.minimum(a, _FLAT, out=a)
+    if along:
+        np.maximum(a, -_FLAT, out=a)
     ch, sh = np.cosh(a), np.sinh(a)
-    sech = 1.0 / ch
-    sig = _cplx(knee + c * np.tanh(a), c * (b * sech * sech))   # knee + c tanh z
-    bs = b * sh                                  # cosh z = (ch, b sh); its square:
-    wr = ch * ch - bs * bs
-    wi = ch * bs + bs * ch
+    sech = np.divide(1.0, ch)
+    sig = np.empty(s.shape, np.complex128)       # knee + c tanh z
+    t = np.tanh(a)
+    t *= c
+    np.add(knee, t, out=sig.real)
+    b_sech = b * sech
+    b_sech *= sech
+    np.multiply(c, b_sech, out=sig.imag)
+    bs = np.multiply(b, sh, out=b)               # cosh z = (ch, b sh); its square:
+    wr = ch * ch
+    wr -= bs * bs
+    wi = np.multiply(ch, bs, out=bs)
+    wi += wi                                     # ch bs + bs ch, exactly
     ratio = wi / wr                              # 1 / cosh² z, Smith's division
-    denom = wr + wi * ratio
-    dsig = _cplx(1.0 / denom, -ratio / denom)
-    if flat.any():
+    denom = np.multiply(wi, ratio, out=wi)
+    denom += wr
+    dsig = np.empty(s.shape, np.complex128)
+    np.divide(1.0, denom, out=dsig.real)
+    np.divide(np.negative(ratio, out=ratio), denom, out=dsig.imag)
+    if flats:
         sig[flat] = (knee + c)[flat]
         dsig[flat] = 0.0
-    out = s.copy()
-    out[bent] = sig
-    d = np.ones(s.shape, np.complex128)
-    d[bent] = dsig
-    return out, d
+    return sig, dsig
+
+
+def smooth_sat_rows(s: np.ndarray, knees: tuple[Any, ...]) -> tuple[np.ndarray, Any]:
+    """fu_bounds.smooth_sat of the complex row s (n,) with each robot's
+    :func:`saturation_knees`: (σ(s), σ'(s)), σ' the float 1.0 when every robot is in its
+    linear zone, else a complex row. Computed on the bent robots' columns alone, or, when
+    fewer than _GATHER robots are linear, on all of them, the linear ones then put back
+    (σ = s, σ' = 1): each element's operations are the same either way."""
+    knee_lo, knee_hi, low, high = knees
+    sr = s.real
+    above = sr > knee_hi
+    bent = sr < knee_lo
+    bent |= above
+    count = np.count_nonzero(bent)
+    if not count:
+        return s, 1.0
+    if s.size - count >= _GATHER:
+        idx = np.flatnonzero(bent)
+        sig, dsig = _bent_sat(s[idx], above[idx], _cols(low, idx), _cols(high, idx),
+                              False)
+        out = s.copy()
+        out[idx] = sig
+        d = np.ones(s.shape, np.complex128)
+        d[idx] = dsig
+        return out, d
+    sig, dsig = _bent_sat(s, above, low, high, True)
+    return np.where(bent, sig, s), np.where(bent, dsig, 1.0)
 
 
 def _shifted_row(key: tuple[Any, tuple[float, float]], t: float) -> tuple[float, ...]:
@@ -145,9 +191,10 @@ class FuBoundedBatch(FuActuatorBatch):
         self.radius_sq = col(lambda c: math.inf if c.options.lyapunov_radius is None
                              else c.options.lyapunov_radius * c.options.lyapunov_radius)
         self.current_bound = col(lambda c: c.current_bound)
-        # the clamp's headroom: ±(supply − voltage_margin), as the scalar forms them
-        self.head_hi = col(lambda c: c.supply - c.options.voltage_margin)
-        self.head_lo = col(lambda c: -c.supply + c.options.voltage_margin)
+        # the clamp's headroom: ±(supply − voltage_margin), as the scalar forms them, as
+        # (hi; lo) rows (2, 1, 1) or (2, 1, n)
+        self._heads = _stack2(col(lambda c: c.supply - c.options.voltage_margin),
+                              col(lambda c: -c.supply + c.options.voltage_margin))
         # ω's complex step, h n (v̇1 ± E v̇2) with n = gear / P
         self._hn = self._param_pair(lambda c, i: _H * (c.plant.motors[i].gear / c._P))
         # the voltage window's zero-order hold: a = e^(−R Ts/L), k = R / (1 − a)
@@ -161,16 +208,20 @@ class FuBoundedBatch(FuActuatorBatch):
         self._heading_knees = saturation_knees(r, -self.heading_max, self.heading_max)
         self._speed_knees = saturation_knees(r, self.speed_lo, self.speed_hi)
         self._radius = not (isinstance(self.radius_sq, float) and math.isinf(self.radius_sq))
+        self._radius_sq_pairs = (np.repeat(self.radius_sq, 2)  # per (re, im) pair
+                                 if isinstance(self.radius_sq, np.ndarray) else self.radius_sq)
         self._limited = bool(np.any(np.isfinite(self.current_bound)))
         self._neg_limit = -self.current_bound
         self._neg_sup = -self._sup
+        # the current bound as (hi; lo) rows for the clamp (complex), (2, 1, 1) or (2, 1, n)
+        self._limits_c = _stack2(self.current_bound, self._neg_limit).astype(np.complex128)
 
     @property
     def nbytes(self) -> int:
         """Bytes of the per-robot parameter arrays (shared parameters: 0)."""
         from nh_mj.core.controllers.base import per_robot_nbytes
 
-        knees = dict(enumerate(self._heading_knees + self._speed_knees))
+        knees = dict(enumerate(self._heading_knees[2:] + self._speed_knees[2:]))
         return super().nbytes + per_robot_nbytes(self.n, knees)
 
     def evaluate_batch(self, t: float, qv: np.ndarray, current: np.ndarray,
@@ -191,11 +242,12 @@ class FuBoundedBatch(FuActuatorBatch):
         PY = self._PY(Y23)
         N = self._gradient_term(self._bounded_two_gamma(PY, Y23), PY, X23[0], y1)
         In = self._dynamic_level(X23, u1, u1s, e1, e2, u1s_dot, u2s_dot, N)
-        Is = self._clamp(In, omega, vdot)
+        kw = self._Ka * omega
+        Is = self._clamp(In, kw, vdot)
         Isr = Is.real
         V = self._voltage(X23[1].real, e1.real, e2.real, Isr, Is.imag / _H, current, omega,
                           self._R, self._Ka)
-        return V, self._window(V, current, omega), self._tracking_error(qv, cols, dth, wrap)
+        return V, self._window(V, current, kw), self._tracking_error(qv, cols, dth, wrap)
 
     def _bounded_controls(self, X23: np.ndarray, u1: np.ndarray, y1: np.ndarray,
                           Y23: np.ndarray, rates: tuple[np.ndarray, ...], x2d: Any, x3d: Any,
@@ -208,20 +260,31 @@ class FuBoundedBatch(FuActuatorBatch):
         y2, y3 = Y23
         y1dot, y2dot, y3dot = rates
         sig, dsig = smooth_sat_rows(k1 * y1, self._heading_knees)
-        om = -sig
-        om_dot = -dsig * k1 * y1dot
+        om = np.negative(sig)
+        om_dot = -dsig * k1
+        om_dot *= y1dot
         x2u1 = x2 * u1
-        nu_lin = K0 * y2 + K1 * y3 + u1d * y3 + x3 * om
-        nu_lin_dot = (K0 * y2dot + K1 * y3dot + udd0 * y3 + u1d * y3dot + x2u1 * om
-                      + x3 * om_dot)
+        nu_lin = K0 * y2                             # in place: the scalar's order of terms
+        nu_lin += K1 * y3
+        nu_lin += u1d * y3
+        nu_lin += x3 * om
+        nu_lin_dot = K0 * y2dot
+        nu_lin_dot += K1 * y3dot
+        nu_lin_dot += udd0 * y3
+        nu_lin_dot += u1d * y3dot
+        nu_lin_dot += x2u1 * om
+        nu_lin_dot += x3 * om_dot
         nu, dnu = smooth_sat_rows(nu_lin, self._speed_knees)
-        nu_dot = dnu * nu_lin_dot
+        nu_dot = np.multiply(dnu, nu_lin_dot, out=nu_lin_dot)
         v1d = u2d + x3d * u1d
         v1d_dot = udd1 + x2d * u1d * u1d + x3d * udd0
-        u1s = u1d + om
-        u1s_dot = udd0 + om_dot
-        u2s = v1d + nu - x3 * u1s
-        u2s_dot = v1d_dot + nu_dot - x2u1 * u1s - x3 * u1s_dot
+        u1s = np.add(u1d, om, out=om)
+        u1s_dot = np.add(udd0, om_dot, out=om_dot)
+        u2s = v1d + nu
+        u2s -= x3 * u1s
+        u2s_dot = v1d_dot + nu_dot
+        u2s_dot -= x2u1 * u1s
+        u2s_dot -= x3 * u1s_dot
         return u1s, u2s, u1s_dot, u2s_dot
 
     def _bounded_two_gamma(self, PY: np.ndarray, Y23: np.ndarray) -> Any:
@@ -229,42 +292,64 @@ class FuBoundedBatch(FuActuatorBatch):
         or the paper's 2γ when no robot has a radius."""
         if not self._radius:
             return self._ctwo_gam
-        q = PY[0] * Y23[0] + PY[1] * Y23[1]          # YᵀPY
-        sr = np.sqrt(1.0 + q.real / self.radius_sq)
-        si = (q.imag / self.radius_sq) / (2.0 * sr)
+        q = PY[0] * Y23[0]
+        q += PY[1] * Y23[1]                          # YᵀPY
+        qc = q.view(np.float64)                      # (re, im) / c² of each robot, one op
+        qc /= self._radius_sq_pairs
+        sr = np.add(qc[0::2], 1.0)
+        np.sqrt(sr, out=sr)
+        si = qc[1::2] / (2.0 * sr)
         ratio = si / sr
-        denom = sr + si * ratio
-        return 2.0 * _cplx(self.gamma / denom, -(self.gamma * ratio) / denom)
+        denom = np.multiply(si, ratio, out=si)
+        denom += sr
+        out = np.empty(self.n, np.complex128)
+        np.divide(self.gamma, denom, out=out.real)
+        g = np.multiply(self.gamma, ratio, out=ratio)
+        np.negative(g, out=g)
+        np.divide(g, denom, out=out.imag)
+        return 2.0 * out
 
-    def _clamp(self, In: np.ndarray, omega: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+    def _clamp(self, In: np.ndarray, kw: np.ndarray, vdot: np.ndarray) -> np.ndarray:
         """I* (2, n) clamped as FuBoundedController._clamp: to (±(supply − margin) − Ka ω)/R
-        at the motor speeds ω + i h n (v̇1 ± E v̇2) (the headroom's derivative), then to
-        ±current_bound (the lower bound wins if they cross)."""
+        at the motor speeds ω + i h n (v̇1 ± E v̇2) (the headroom's derivative; kw = Ka ω),
+        then to ±current_bound (the lower bound wins if they cross)."""
         n = self.n
         Ev2 = self.E * vdot[1]
         w_im = np.empty((2, n))
         np.add(vdot[0], Ev2, out=w_im[0])
         np.subtract(vdot[0], Ev2, out=w_im[1])
         w_im *= self._hn
-        kw = self._Ka * omega
-        head_im = -(self._Ka * w_im) / self._R       # (0 − Ka ω_im) / R of both bounds
-        hi = _cplx((self.head_hi - kw) / self._R, head_im)
-        lo = _cplx((self.head_lo - kw) / self._R, head_im)
+        bounds = np.empty((2, 2, n), np.complex128)  # (hi, lo), both motors: one op each
+        np.subtract(self._heads, kw, out=bounds.real)
+        np.divide(bounds.real, self._R, out=bounds.real)
+        head_im = np.multiply(self._Ka, w_im, out=w_im)
+        np.negative(head_im, out=head_im)
+        head_im /= self._R                           # (0 − Ka ω_im) / R of both bounds
+        bounds.imag[...] = head_im
         if self._limited:                            # re_min(hi, limit), re_max(lo, −limit)
-            hi = np.where(hi.real <= self.current_bound, hi, self.current_bound + 0j)
-            lo = np.where(lo.real >= self._neg_limit, lo, self._neg_limit + 0j)
+            within = np.empty(bounds.shape, bool)
+            np.less_equal(bounds[0].real, self.current_bound, out=within[0])
+            np.greater_equal(bounds[1].real, self._neg_limit, out=within[1])
+            bounds = np.where(within, bounds, self._limits_c)
+        hi, lo = bounds
         below = np.where(In.real <= hi.real, In, hi)
         return np.where(below.real >= lo.real, below, lo)
 
-    def _window(self, V: np.ndarray, current: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    def _window(self, V: np.ndarray, current: np.ndarray, kw: np.ndarray) -> np.ndarray:
         """V (2, n) within fu_bounds.voltage_window: ±supply, and, with a finite current
         bound, the voltages whose zero-order hold keeps the next current within it (if
-        none within the supply does, the supply bound nearest to them)."""
+        none within the supply does, the supply bound nearest to them); kw = Ka ω (V).
+        The driver's array form (drive_train.hold_window): one implementation of it."""
         if self._limited:
-            return hold_window(V, self._neg_sup, self._sup, self._Ka * omega, self._a,
-                               self._k_hold, current, self.current_bound)
+            return hold_window(V, self._neg_sup, self._sup, kw, self._a, self._k_hold,
+                               current, self.current_bound)
         m = np.where(self._neg_sup > V, self._neg_sup, V)  # min(max(V, lo), hi)
         return np.where(self._sup < m, self._sup, m)
+
+
+def _stack2(a: Param, b: Param) -> np.ndarray:
+    """Two per-robot parameters as (2, 1, 1) (both shared) or (2, 1, n) rows."""
+    return _col2(a, b)[:, None, :]
 
 
 def _hold(c: Any, i: int) -> tuple[float, float]:

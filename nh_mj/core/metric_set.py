@@ -77,16 +77,31 @@ class Records:
     I: np.ndarray
     status: str
     after: float
+    seen_error: np.ndarray | None = None
+    """max_i |q̂_i − q_i| (N,) of the pose the law saw against the truth (heading
+    difference wrapped); None: not recorded."""
 
     @classmethod
-    def of(cls, steps: Sequence, status: str, after: float) -> Records:
-        """The records of a run's per-step records (``signals.record_type``)."""
+    def of(cls, steps: Sequence, status: str, after: float,
+           seen: Sequence | bool | None = False) -> Records:
+        """The records of a run's per-step records (``signals.record_type``). ``seen``:
+        the pose q̂ the law saw at each record (m, m, rad), False if it saw the truth,
+        None if it was not recorded."""
         if not steps:
             empty = np.zeros((0, 3))
             return cls(np.zeros(0), empty, empty[:, :2], empty[:, :2], empty[:, :2], status,
-                       after)
-        return cls(*(signal_array(steps, n) for n in ("t", "e", "V", "V_applied", "I")),
-                   status=status, after=after)
+                       after, None if seen is None else np.zeros(0))
+        t, e, V, Va, current = (signal_array(steps, n) for n in ("t", "e", "V", "V_applied",
+                                                                 "I"))
+        if seen is None:
+            error = None
+        elif seen is False:
+            error = np.zeros(len(steps))
+        else:
+            d = np.asarray(seen, float)[:len(steps)] - signal_array(steps, "q")
+            d[:, 2] -= 2.0 * math.pi * np.round(d[:, 2] / (2.0 * math.pi))
+            error = np.abs(d).max(axis=1)
+        return cls(t, e, V, Va, current, status=status, after=after, seen_error=error)
 
     def tail(self) -> np.ndarray | None:
         """e over t ≥ after, None if the run stopped before."""
@@ -232,6 +247,12 @@ METRICS: tuple[Metric, ...] = (
            "from the asked one (the supply's clip, or the law's own bound)", WHOLE_RUN,
            lambda r: clipped_time(r.t, r.V, r.V_applied),
            lambda o: o.result.clipped_time, rounding="sum"),
+    Metric("pose_seen_err", "m or rad", "max of max_i |q̂_i − q_i|", "pose seen err",
+           "the largest error of the pose the law saw (measured or estimated, q̂) against "
+           "the truth q, max(|x̂ − x|, |ŷ − y|, |θ̂ − θ|): 0 where the law sees the truth; "
+           "null where it was not recorded (the ideal plant's sensor noise)", WHOLE_RUN,
+           lambda r: None if r.seen_error is None else float(np.max(r.seen_error)),
+           lambda o: o.result.seen_error, table=False, fmt=".3e"),
     Metric("peak_I", "A", "peak |I|", "peak |I| (A)", "the largest measured |I_i|",
            WHOLE_RUN, lambda r: _peak(r.I), lambda o: o.result.peak_I),
     Metric("energy_J", "J", "electrical energy", "energy (J)",

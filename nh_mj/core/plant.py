@@ -15,6 +15,7 @@ that clips the voltages to ±supply before they reach the motors.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ from scipy.integrate import solve_ivp
 from nh_mj.core.controllers.base import Controller
 from nh_mj.core.params import PlantParams
 from nh_mj.core.robot_io import Drive, Sensing
-from nh_mj.core.signals import signal_array
+from nh_mj.core.signals import signal_array, true_error
 
 
 class DivergenceError(RuntimeError):
@@ -107,10 +108,16 @@ def _measure(plant: IdealPlant, controller: Controller, t: float, s: np.ndarray,
     if sensing is None:
         q, v, current = (s[0], s[1], s[2]), (s[3], s[4]), (s[5], s[6])
         return controller.step(t, q, v, current, plant.motor_speed(v))
-    qv, current, omega = sensing.measure(s[:5, None].copy(), s[5:, None].copy(),
+    truth = s[:5, None].copy()
+    qv, current, omega = sensing.measure(truth, s[5:, None].copy(),
                                          np.array(plant.motor_speed((s[3], s[4])))[:, None])
-    return controller.step(t, tuple(qv[:3, 0].tolist()), tuple(qv[3:, 0].tolist()),
+    step = controller.step(t, tuple(qv[:3, 0].tolist()), tuple(qv[3:, 0].tolist()),
                            tuple(current[:, 0].tolist()), tuple(omega[:, 0].tolist()))
+    if sensing.perfect:
+        return step
+    # the law's error is of the pose it measured: the record keeps the truth's
+    e = true_error(np.array(step.e)[:, None], truth[:3], qv[:3])
+    return dataclasses.replace(step, q=tuple(truth[:3, 0].tolist()), e=tuple(e[:, 0].tolist()))
 
 
 def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration: float,

@@ -29,6 +29,7 @@ from typing import Literal
 
 import numpy as np
 
+from nh_mj.core import pose_estimate  # a module: it and this one import each other
 from nh_mj.core.options import option
 from nh_mj.core.realism import RealismElement, each_robots, register_element
 from nh_mj.core.robot_io import NOISE_CHUNK
@@ -44,8 +45,8 @@ class Encoders(RealismElement):
     signals = (Signal("counts", 2, "1", "each encoder's count"),)
     cpr: int = option(1024, "counts per revolution of the shaft it sits on (after "
                       "quadrature decoding)", ge=1, le=10**7)
-    on: Literal["motor", "wheel"] = option("motor", "the shaft: the motor's (before the "
-                                           "gearbox) or the wheel's")
+    shaft: Literal["motor", "wheel"] = option("motor", "the shaft it sits on: the motor's "
+                                              "(before the gearbox) or the wheel's")
     window: int = option(1, "control periods the speed is differenced over", ge=1, le=1000)
 
 
@@ -75,7 +76,7 @@ class EncoderBank:
         period T (s)."""
         self.present = np.array([e is not None for e in encoders])
         cpr = np.array([e.cpr if e else 1 for e in encoders], float)
-        on_wheel = np.array([bool(e and e.on == "wheel") for e in encoders])
+        on_wheel = np.array([bool(e and e.shaft == "wheel") for e in encoders])
         self.window = np.array([e.window if e else 1 for e in encoders], np.intp)
         # shaft angle per wheel angle; rad of motor shaft per count difference and second
         self.shaft = np.where(on_wheel, 1.0, gear)
@@ -102,6 +103,10 @@ class EncoderBank:
         first = self.k[idx] == 0
         if first.any():  # the speed of the first periods is taken from t = 0
             self.history[:, :, idx[first]] = counts[:, first]
+            self.counts[:, idx[first]] = counts[:, first]
+        # the last period's mean motor-shaft speed, to a count (what odometry integrates)
+        self.period_speed = ((counts - self.counts[:, idx]) * self.per_count[:, idx]
+                             / self.period[idx])
         self.head = (self.head + 1) % self.depth
         self.history[self.head][:, idx] = counts
         self.counts[:, idx] = counts
@@ -171,29 +176,50 @@ class SenseChain:
         encoders, sensors = each_robots(elements, Encoders), each_robots(elements, CurrentSensor)
         self.encoders = EncoderBank(encoders, gear, period) if any(encoders) else None
         self.sensors = CurrentSensorBank(sensors, period) if any(sensors) else None
+        self.estimator = pose_estimate.pose_estimator(elements, period)
         self.encoder = encoder
+        self.signals: dict[str, np.ndarray] = {}
 
     @property
     def needs_angles(self) -> bool:
         return self.encoders is not None
 
+    @property
+    def estimates_pose(self) -> bool:
+        """Whether some robot's law sees an estimated pose, not its sensed one."""
+        return self.estimator is not None
+
     def reset(self) -> None:
-        for bank in (self.encoders, self.sensors):
+        for bank in (self.encoders, self.sensors, self.estimator):
             if bank is not None:
                 bank.reset()
+        self.signals = {}
 
     def measure(self, qv: np.ndarray, current: np.ndarray, omega: np.ndarray,
-                angle: np.ndarray | None, cols: np.ndarray | slice = slice(None)
+                angle: np.ndarray | None, cols: np.ndarray | slice = slice(None),
+                truth: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q̂v, Î, ω̂) of the robots ``cols`` from the base measurement and their wheel
-        angles (2, k) (rad; needed with encoders)."""
+        """(q̂v, Î, ω̂) of the robots ``cols`` from the base measurement, their wheel
+        angles (2, k) (rad; needed with encoders) and their true qv (5, k; needed with
+        odometry). Also sets :attr:`signals` (this step's counts and I_sensed)."""
+        signals = {}
+        period_v = None
         if self.encoders is not None:
             omega = self.encoders.measure(angle, omega, cols)
             present = self.encoders.present[cols]
             qv = qv.copy()
             qv[3:] = np.where(present, self.encoder(omega), qv[3:])
+            signals["counts"] = self.encoders.counts[:, cols]
+            period_v = self.encoder(self.encoders.period_speed), present
         if self.sensors is not None:
             current = self.sensors.measure(current, cols)
+            signals["I_sensed"] = current
+        if self.estimator is not None:
+            qv = qv.copy()
+            # odometry integrates the wheels' no-slip kinematics (not the body's velocity)
+            qv[:3] = self.estimator.estimate(truth[:3], qv[:3], self.encoder(omega), truth[4],
+                                             period_v, cols)
+        self.signals = signals
         return qv, current, omega
 
 

@@ -65,9 +65,11 @@ class Signal:
 
 COMMON_SIGNALS: tuple[Signal, ...] = (
     Signal("t", None, "s", "simulation time of the control step"),
-    Signal("q", 3, "m, m, rad", "measured pose (x, y, θ) of O; θ = 0 faces +y"),
+    Signal("q", 3, "m, m, rad", "pose (x, y, θ) of O; θ = 0 faces +y: the true one (where "
+           "the law sees another, measured or estimated, /realism's q_seen holds it)"),
     Signal("qd", 3, "m, m, rad", "reference pose (xd, yd, θd); θ = 0 faces +y"),
-    Signal("e", 3, "m, m, rad", "tracking error q − qd, θ error wrapped to (−π, π]"),
+    Signal("e", 3, "m, m, rad", "tracking error q − qd of the true pose, θ error wrapped to "
+           "(−π, π]"),
     Signal("V", 2, "V", "terminal voltages the law asks: its nominal ask, before any "
            "bound of its own or the supply's"),
     Signal("V_applied", 2, "V", "what the driver applies: the voltages the law sends (after "
@@ -80,11 +82,12 @@ COMMON_SIGNALS: tuple[Signal, ...] = (
 COMMON_NAMES = frozenset(s.name for s in COMMON_SIGNALS)
 
 
-def record_type(name: str, diagnostics: Sequence[Signal]) -> type:
-    """A frozen, slotted dataclass with the common signals then ``diagnostics`` as fields
-    (float for a scalar, a tuple of floats otherwise). ``SIGNALS`` on the class is the
-    full declaration, in field order."""
-    signals = (*COMMON_SIGNALS, *diagnostics)
+def record_type(name: str, diagnostics: Sequence[Signal],
+                common: Sequence[Signal] = COMMON_SIGNALS) -> type:
+    """A frozen, slotted dataclass with the ``common`` signals then ``diagnostics`` as
+    fields (float for a scalar, a tuple of floats otherwise). ``SIGNALS`` on the class is
+    the full declaration, in field order."""
+    signals = (*common, *diagnostics)
     names = [s.name for s in signals]
     if len(set(names)) != len(names):
         clash = sorted({n for n in names if names.count(n) > 1})
@@ -102,6 +105,20 @@ def record_type(name: str, diagnostics: Sequence[Signal]) -> type:
 def wrap_to_pi(angle: float) -> float:
     """``angle`` minus the multiple of 2π that brings it into [−π, π] (the nearest)."""
     return angle - _TWO_PI * round(angle / _TWO_PI)
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """``angle`` (rad, an array) minus the multiple of 2π that brings it into [−π, π]."""
+    return angle - _TWO_PI * np.round(angle / _TWO_PI)
+
+
+def true_error(e: np.ndarray, q_true: np.ndarray, q_seen: np.ndarray) -> np.ndarray:
+    """The tracking error (3, n) of the true pose, from the error ``e`` (3, n) a law
+    computed on the pose it saw, ``q_seen`` (3, n): e + (q − q̂), the heading wrapped to
+    [−π, π] as the law's own error is (both errors are of the same reference pose)."""
+    out = e + (q_true - q_seen)
+    out[2] = wrap(out[2])
+    return out
 
 
 def tracking_error(q: Sequence[float], qd: Sequence[float]) -> tuple[float, float, float]:

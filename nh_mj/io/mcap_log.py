@@ -14,12 +14,18 @@ Layout of a ``run.mcap`` (all times are *simulation* time, never wall-clock time
   ``nh_mj.ControlStep``) were all written by fu2018 and read back as its records;
 - ``/robot/pose``, ``/reference/pose`` (``foxglove.PoseInFrame``, frame ``world``, every
   ``pose_period`` = 10 ms of sim time by default: the signals already hold q and qd at every
-  step): the measured pose q and the reference pose qd, z = 0, the chassis orientation a
+  step): the true pose q and the reference pose qd, z = 0, the chassis orientation a
   yaw θ about +z. The paper's heading convention: θ = 0 faces +y, so the robot's forward
   axis is the pose's local +y axis (not +x as in ROS REP 103);
 - ``/robot/path``, ``/reference/path`` (``foxglove.PosesInFrame``, frame ``world``): the path
   so far, sampled and published every ``path_period`` s of sim time, decimated by 2 whenever
   it exceeds ``max_path_poses`` so that a message stays bounded;
+- ``/realism`` (schema ``nh_mj.realism.RealismStep``; only in runs where the law sees
+  other than the truth, or with realism elements): one message per control step, just
+  before its ``/signals`` one: t, the pose the law saw ``q_seen`` (measured or
+  estimated; ``/signals``' q and e are the truth's) and each realism element's own
+  signals (the bus voltage, the duty cycles, the encoder counts, the sensed currents, …:
+  :mod:`nh_mj.core.realism`), in the same encoding as ``/signals``;
 - ``/events`` (``foxglove.Log``): events and warnings, including why a run ended early;
 - ``/camera`` (``foxglove.CompressedImage``): camera frames;
 - metadata records: whatever the caller passes (scenario as given and as resolved,
@@ -78,6 +84,7 @@ REFERENCE_POSE_TOPIC = "/reference/pose"
 ROBOT_PATH_TOPIC = "/robot/path"
 REFERENCE_PATH_TOPIC = "/reference/path"
 EVENTS_TOPIC = "/events"
+REALISM_TOPIC = "/realism"
 CAMERA_TOPIC = "/camera"
 _MESSAGE = "ControlStep"
 LEGACY_SIGNALS_SCHEMA = "nh_mj.ControlStep"
@@ -181,6 +188,17 @@ def codec(kind: str, record: type) -> SignalCodec:
     schema = signals_schema(kind)
     return SignalCodec(kind=kind, record=record, schema=schema,
                        message=_message_class(schema, record.SIGNALS),
+                       encode=_make_encoder(record.SIGNALS))
+
+
+REALISM_SCHEMA = "nh_mj.realism.RealismStep"
+
+
+@functools.cache
+def realism_codec(record: type) -> SignalCodec:
+    """The codec of a run's ``/realism`` records (:func:`nh_mj.core.realism.realism_record`)."""
+    return SignalCodec(kind="realism", record=record, schema=REALISM_SCHEMA,
+                       message=_message_class(REALISM_SCHEMA, record.SIGNALS),
                        encode=_make_encoder(record.SIGNALS))
 
 
@@ -310,6 +328,7 @@ class RunLog:
             scenario as given and as resolved, :func:`run_metadata`).
         attachments: (name, media type, data) of files to embed (e.g. the MJCF).
         chunk_size: uncompressed bytes per chunk; a hard kill loses at most one chunk.
+        realism: the ``/realism`` schema (:func:`realism_codec`), None: no such topic.
         pose_period: sim-time period (s) of the pose messages (0: every step).
         path_period: sim-time period (s) of the path messages and of their samples.
         max_path_poses: largest number of poses in one path message.
@@ -322,9 +341,11 @@ class RunLog:
                  metadata: Mapping[str, Mapping[str, str]] = {},
                  attachments: Iterable[tuple[str, str, bytes]] = (),
                  chunk_size: int = DEFAULT_CHUNK_SIZE, pose_period: float = 0.01,
-                 path_period: float = 0.1, max_path_poses: int = 1000) -> None:
+                 path_period: float = 0.1, max_path_poses: int = 1000,
+                 realism: SignalCodec | None = None) -> None:
         _check_metadata(metadata)
         self._codec = codec
+        self._realism = realism
         self._encode = codec.encode
         # Unbuffered: each chunk the writer finishes goes to the OS at once, so that a kill
         # cannot take it back.
@@ -358,7 +379,9 @@ class RunLog:
             return foxglove.Channel(topic, schema=schema, context=self._context,
                                     message_encoding=MessageEncoding.Protobuf)
 
-        return {SIGNALS_TOPIC: channel(SIGNALS_TOPIC, self._codec.message),
+        realism = ({REALISM_TOPIC: channel(REALISM_TOPIC, self._realism.message)}
+                   if self._realism is not None else {})
+        return {SIGNALS_TOPIC: channel(SIGNALS_TOPIC, self._codec.message), **realism,
                 ROBOT_POSE_TOPIC: channel(ROBOT_POSE_TOPIC, PoseInFrame),
                 REFERENCE_POSE_TOPIC: channel(REFERENCE_POSE_TOPIC, PoseInFrame),
                 ROBOT_PATH_TOPIC: channel(ROBOT_PATH_TOPIC, PosesInFrame),
@@ -407,6 +430,10 @@ class RunLog:
                       _pose_in_frame(t_ns, step.qd).SerializeToString())
         if self._path_due.due(t_ns):
             self._write_paths(t_ns, step)
+
+    def write_realism(self, record: typing.Any) -> None:
+        """Log one control step's ``/realism`` record (the log must have that topic)."""
+        self._add(REALISM_TOPIC, self._time(record.t), self._realism.encode(record))
 
     def _write_paths(self, t_ns: int, step: typing.Any) -> None:
         decimated = self._robot_path.append(t_ns, step.q)
@@ -508,6 +535,24 @@ def read_steps(path: str | Path, *, recover: bool = False) -> list:
     with open(path, "rb") as f:
         reader = make_reader(f)
         return list(_decode_signals(reader.iter_messages(topics=[SIGNALS_TOPIC])))
+
+
+def read_realism(path: str | Path) -> list:
+    """The records logged on ``/realism`` (empty if the log has none), decoded with the
+    schema stored in the file: t then each signal, by name."""
+    out: list = []
+    record: type | None = None
+    with open(path, "rb") as f:
+        for _schema, _channel, _message, msg in make_reader(
+                f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                    topics=[REALISM_TOPIC]):
+            if record is None:
+                names = [fd.name for fd in msg.DESCRIPTOR.fields]
+                record = record_type("RealismLogged", tuple(
+                    Signal(n, len(getattr(msg, n)), "", "") for n in names[1:]),
+                    common=COMMON_SIGNALS[:1])
+            out.append(message_to_step(msg, record))
+    return out
 
 
 def stored_signals(path: str | Path, *, recover: bool = False

@@ -76,6 +76,10 @@ class Robot(SchemaModel):
     wheel_damping: NonNeg | None = Field(None, description="wheel bearing damping "
                                          "(N·m·s/rad), unknown to the controller; "
                                          "default: the model's")
+    wheel_frictionloss: NonNeg | None = Field(None, description="dry (Coulomb) friction "
+                                              "of each wheel's shaft and gearbox, as a torque "
+                                              "at the wheel (N·m), unknown to the "
+                                              "controller; default: the model's")
 
 
 class Motors(SchemaModel):
@@ -225,6 +229,10 @@ class Scenario(SchemaModel):
             if kind in kinds[:i]:
                 raise ValueError(f"realism[{i}].kind: {kind!r} is given twice (each element "
                                  "at most once)")
+            missing = [r for r in ELEMENTS[kind].requires if r not in kinds]
+            if missing:
+                raise ValueError(f"realism[{i}].kind: {kind!r} works on {missing[0]!r}; add "
+                                 f"{{kind: {missing[0]}}} to realism")
         for i, d in enumerate(self.disturbances):
             if d.t > self.duration:
                 raise ValueError(f"disturbances[{i}].t: {d.t:g} s is after the end of the run "
@@ -237,6 +245,7 @@ class Scenario(SchemaModel):
                 ("disturbances", bool(self.disturbances)),
                 ("robot.wheel_friction", self.robot.wheel_friction is not None),
                 ("robot.wheel_damping", self.robot.wheel_damping is not None),
+                ("robot.wheel_frictionloss", self.robot.wheel_frictionloss is not None),
                 ("robot.payload", self.robot.payload.mass > 0.0),
                 ("realism", bool(self.realism))) if used]
             if unused:

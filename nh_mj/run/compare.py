@@ -77,7 +77,7 @@ def compare(scenario: Scenario, source: str, kinds: list[str], out_dir: Path, *,
         except ScenarioError as exc:
             rows.append(CompareRow(kind, "refused", str(exc), after))
             continue
-        rows.append(row_of(kind, result.status, result.message, result.steps, after))
+        rows.append(CompareRow(kind, result.status, result.message, after, result.metrics))
         runs[kind] = result.steps
     if runs:
         write_compare_plots(runs, out_dir, scenario.description, after=after)

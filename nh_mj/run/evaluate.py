@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,10 +58,11 @@ class RunResult:
         return sim_time / self.wall_time if self.wall_time > 0 else math.inf
 
 
-def run_metrics(steps: list, status: str, after: float) -> dict[str, Value]:
+def run_metrics(steps: list, status: str, after: float,
+                seen: Sequence | bool | None = False) -> dict[str, Value]:
     """Every declared metric of a run's records (offline forms), by name; ``after``: the
-    expect time (s)."""
-    return offline_values(Records.of(steps, status, after))
+    expect time (s); ``seen``: the poses the law saw (:meth:`Records.of`)."""
+    return offline_values(Records.of(steps, status, after, seen))
 
 
 def checks_of(scenario: Scenario, steps: list) -> list[Check]:

@@ -13,8 +13,10 @@ import numpy as np
 
 from nh_mj.core.drive_train import DriveConstants
 from nh_mj.core.plant import DivergenceError, IdealPlant, initial_state, simulate
-from nh_mj.core.realism import ELEMENTS, RealismElement
+from nh_mj.core.pose_estimate import Odometry
+from nh_mj.core.realism import ELEMENTS, RealismElement, realism_record, realism_signals
 from nh_mj.core.robot_io import Sensing, stop_reasons
+from nh_mj.core.signals import true_error
 from nh_mj.io.options_schema import to_dataclass
 from nh_mj.io.scenario import Scenario, load_scenario, scenario_path
 from nh_mj.run.resolve import Setup, resolve
@@ -92,14 +94,34 @@ def load(scenario: str | Path) -> tuple[Environment, ControllerPolicy]:
     return make_environment_and_policy(resolve(load_scenario(path)[0], str(path)))
 
 
+def pose_seen_of(scenario: Scenario) -> bool:
+    """Whether the scenario's law may see a pose other than the truth (measured with
+    noise, or estimated)."""
+    return (not scenario.controller.perfect_state
+            or any(isinstance(e, Odometry) for e in realism_of(scenario)))
+
+
+def realism_record_of(scenario: Scenario) -> type | None:
+    """The record type of the scenario's ``/realism`` signals (the pose the law saw, the
+    elements' signals), None if it has none (MuJoCo plant only)."""
+    if scenario.plant == "ideal":
+        return None
+    signals = realism_signals(realism_of(scenario), pose_seen_of(scenario))
+    return realism_record(signals) if signals else None
+
+
 def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
-                    on_physics: Callable[[DiffDrivePhysics], None] | None = None) -> None:
+                    on_physics: Callable[[DiffDrivePhysics], None] | None = None,
+                    on_realism: Callable[[Any], None] | None = None) -> None:
     """Run the scenario's closed loop, calling ``on_step`` with every step's record.
 
-    ``on_physics`` (MuJoCo plant only) receives the physics after the reset and after every
-    control step, before that step's record goes to ``on_step``: the place to render.
-    Raises DivergenceError when the simulation becomes invalid (NaN, a MuJoCo warning) or
-    a tracking error exceeds ``expect.abort_error``.
+    The record's pose q and error e are the truth's; where the law saw another pose
+    (sensor noise, an estimate), ``on_realism`` (MuJoCo plant only) receives, before each
+    record, the step's :func:`realism_record_of` record: what the law saw and the realism
+    elements' signals. ``on_physics`` (MuJoCo plant only) receives the physics after the
+    reset and after every control step, before that step's record goes to ``on_step``:
+    the place to render. Raises DivergenceError when the simulation becomes invalid (NaN,
+    a MuJoCo warning) or a true tracking error exceeds ``expect.abort_error``.
     """
     sc = setup.scenario
     limit = float(sc.expect.abort_error)
@@ -129,14 +151,29 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
     after = on_physics if on_physics is not None else (lambda _physics: None)
     time_step = env.reset()
     policy.reset()
+    task = env.task
+    pose_seen = task.pose_seen
+    record = realism_record_of(sc) if on_realism is not None else None
 
     def control() -> tuple[float, float]:
         """The law's step on the observation; its record, with what reached the motors
-        (the drive train's output, clipped to the supply) as V_applied, to ``guarded``."""
+        (the drive train's output, clipped to the supply) as V_applied and the true pose
+        and error, to ``guarded``."""
         step = policy.evaluate(time_step)
-        applied = env.task.actuate(env.physics, step.V_applied)
+        applied = task.actuate(env.physics, step.V_applied)
+        changes: dict[str, Any] = {}
         if applied != step.V_applied:  # a drive train acted (else: the same numbers)
-            step = dataclasses.replace(step, V_applied=applied)
+            changes["V_applied"] = applied
+        if pose_seen:  # the law's error is of the pose it saw: the record keeps the truth
+            q, seen = task.seen()
+            e = true_error(np.array(step.e)[:, None], q, seen)
+            changes.update(q=tuple(q[:, 0].tolist()), e=tuple(e[:, 0].tolist()))
+        if changes:
+            step = dataclasses.replace(step, **changes)
+        if record is not None:
+            values = task.realism_values()
+            on_realism(record(t=step.t, **{s.name: tuple(values[s.name].ravel().tolist())
+                                           for s in record.SIGNALS[1:]}))
         guarded(step)
         return applied
 

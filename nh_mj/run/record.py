@@ -14,9 +14,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from nh_mj.io.mcap_log import RunLog, codec, run_metadata
+from nh_mj.io.mcap_log import RunLog, codec, realism_codec, run_metadata
 from nh_mj.io.scenario import Scenario
 from nh_mj.io.video import VideoWriter, encode_jpeg
+from nh_mj.run.loop import realism_record_of
 from nh_mj.run.resolve import Setup, render_settings_of
 from nh_mj.sim.render import Renderer, RenderUnavailable, Viewer
 from nh_mj.sim.task import DiffDrivePhysics
@@ -152,6 +153,8 @@ def open_log(setup: Setup, source: str, out_dir: Path) -> RunLog:
                        **({"lmi": design.report()} if design is not None else {})},
         **run_metadata(),
     }
+    realism = realism_record_of(sc)
     return RunLog(out_dir / "run.mcap", codec(setup.kind, type(controller).Record),
                   metadata=metadata,
-                  attachments=[("robot.xml", "application/xml", setup.mjcf.encode())])
+                  attachments=[("robot.xml", "application/xml", setup.mjcf.encode())],
+                  realism=realism_codec(realism) if realism is not None else None)

@@ -77,6 +77,7 @@ def _compile(scenario: Scenario, file: str) -> tuple[mujoco.MjModel, str, PlantP
         payload_offset=scenario.robot.payload.offset,
         wheel_friction=scenario.robot.wheel_friction,
         wheel_damping=scenario.robot.wheel_damping,
+        wheel_frictionloss=scenario.robot.wheel_frictionloss,
         motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
         timestep=scenario.physics.timestep, motor_model=m.model)
     try:

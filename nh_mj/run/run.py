@@ -21,7 +21,7 @@ from nh_mj.core.plant import DivergenceError
 from nh_mj.io.plots import write_plots
 from nh_mj.io.scenario import Scenario
 from nh_mj.run.evaluate import RunResult, checks_of, run_metrics, write_summary
-from nh_mj.run.loop import run_closed_loop
+from nh_mj.run.loop import pose_seen_of, realism_record_of, run_closed_loop
 from nh_mj.run.process import Progress, StopRequest
 from nh_mj.run.record import VIDEO_FILE, EventLog, FrameRecorder, open_log
 from nh_mj.run.resolve import Setup, resolve
@@ -87,6 +87,16 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
                          "once per process, before dm_control is imported)")
 
     stop = StopRequest()
+    seen: list[tuple[float, float, float]] = []  # the poses the law saw, where not the truth
+
+    def on_realism(record: Any) -> None:
+        if run_log is not None:
+            run_log.write_realism(record)
+        if pose_seen:
+            seen.append(record.q_seen)
+
+    realism = realism_record_of(scenario)
+    pose_seen = pose_seen_of(scenario)
 
     def on_step(step: Any) -> None:
         steps.append(step)
@@ -100,7 +110,8 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
     try:
         events.event(0.0, "info", f"run started ({setup.kind}): {scenario.description}")
         with stop:
-            run_closed_loop(setup, on_step, recorder)
+            run_closed_loop(setup, on_step, recorder,
+                            on_realism if realism is not None else None)
         status, message = "completed", ""
     except DivergenceError as exc:
         status, message = "diverged", str(exc)
@@ -117,8 +128,11 @@ def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,
                          f"run {status}" + (f": {message}" if message else ""))
             run_log.close(status=status)
     after = expect_time(scenario)
+    # the poses the law saw: the truth's (False), recorded, or not recorded (None)
+    seen_poses = (seen if realism is not None else None) if pose_seen else False
     result = RunResult(out_dir=out_dir, status=status, message=message, steps=steps,
-                       metrics=run_metrics(steps, status, after), after=after,
+                       metrics=run_metrics(steps, status, after, seen_poses),
+                       after=after,
                        wall_time=wall, checks=checks_of(scenario, steps), video=video,
                        frames=recorder.frames if recorder is not None else 0, notes=notes,
                        lmi=_lmi_line(setup))

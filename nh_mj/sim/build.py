@@ -60,6 +60,8 @@ class RobotBuild:
         wheel_friction: sliding friction of both wheels; None keeps the model's.
         wheel_damping: viscous damping of both wheel joints (N·m·s/rad); None keeps the
             model's.
+        wheel_frictionloss: dry (Coulomb) friction of both wheel joints, MuJoCo's joint
+            ``frictionloss`` (N·m at the wheel); None keeps the model's.
         motors: motor parameter overrides.
         timestep: physics timestep (s); None keeps the model's. The wheels' contact
             damping is rescaled with it (models/diffdrive/README.md: B = 1/timestep).
@@ -73,6 +75,7 @@ class RobotBuild:
     payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     wheel_friction: float | None = None
     wheel_damping: float | None = None
+    wheel_frictionloss: float | None = None
     motors: MotorOverrides = field(default_factory=MotorOverrides)
     timestep: float | None = None
     motor_model: MotorModel = "plugin"
@@ -108,6 +111,9 @@ def build_spec(build: RobotBuild) -> mujoco.MjSpec:
     if build.wheel_damping is not None:
         for name in robot_model.WHEELS:
             spec.joint(name).damping = [build.wheel_damping, 0.0, 0.0]
+    if build.wheel_frictionloss is not None:
+        for name in robot_model.WHEELS:
+            spec.joint(name).frictionloss = build.wheel_frictionloss
     overrides = {k: getattr(build.motors, k) for k in ("L", "R", "Ka", "KN")
                  if getattr(build.motors, k) is not None}
     for name in robot_model.MOTORS:

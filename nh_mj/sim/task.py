@@ -181,12 +181,31 @@ class TrackingTask(base.Task):
         self.actuate(physics, action)
         self._events.due(physics.data.time, physics.rows, (0,))
 
+    @property
+    def pose_seen(self) -> bool:
+        """Whether the law may see a pose other than the truth (measured or estimated)."""
+        return not self.sensors.perfect_state or (self._chain is not None
+                                                  and self._chain.estimates_pose)
+
+    def seen(self) -> tuple[np.ndarray, np.ndarray]:
+        """(true q, the q the law saw), each (3, 1), of the latest observation."""
+        return self._seen
+
+    def realism_values(self) -> dict[str, np.ndarray]:
+        """The sensing chain's and the drive train's signals of the latest control step,
+        and the pose the law saw (``q_seen``), by name."""
+        return {"q_seen": self._seen[1], **(self._chain.signals if self._chain else {}),
+                **self.drive_signals}
+
     def get_observation(self, physics: DiffDrivePhysics) -> dict[str, np.ndarray]:
-        qv, current, omega = self._sensing.measure(*physics._truth())
+        truth = physics._truth()
+        qv, current, omega = self._sensing.measure(*truth)
         if self._chain is not None:
             angles = (physics.io.wheel_angles(physics.data.ptr.qpos[None])
                       if self._chain.needs_angles else None)
-            qv, current, omega = self._chain.measure(qv, current, omega, angles)
+            qv, current, omega = self._chain.measure(qv, current, omega, angles,
+                                                     truth=truth[0])
+        self._seen = truth[0][:3], qv[:3]
         # a dict (ordered, as dm_control's OrderedDict, at a fifth of its cost)
         return dict(time=np.array([physics.data.time]), pose=qv[:3, 0],
                     velocity=qv[3:, 0], current=current[:, 0], motor_speed=omega[:, 0])

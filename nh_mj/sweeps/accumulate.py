@@ -14,6 +14,7 @@ measured currents I (n, 2):
 - peak |V| asked and applied, peak |I|;
 - time clipped by the supply: the control intervals whose held (applied) voltage differs
   from the asked one, each counted over its whole interval (ZOH);
+- the largest error of the pose the law saw against the truth (:meth:`update_seen`);
 - electrical energy with the runner's rule: each applied voltage held over its interval
   times the trapezoid of the current, Σ_k (V_k · (I_k + I_{k+1}) / 2) (t_{k+1} − t_k).
   Same terms as ``electrical_energy``; the sum runs in time order where numpy's sums
@@ -35,7 +36,7 @@ Rows = slice | np.ndarray
 # the per-robot accumulators (last axis: the robot)
 _ROW_FIELDS = ("records", "t_first", "t_last", "sum_e2", "sum_mag2", "count", "max_e",
                "settle", "peaks", "clipped_time", "energy", "prev_V", "prev_I",
-               "prev_clipped")
+               "prev_clipped", "seen_error")
 
 
 class OnlineMetrics:
@@ -64,6 +65,7 @@ class OnlineMetrics:
         self.prev_V = np.zeros((2, n))
         self.prev_I = np.zeros((2, n))
         self.prev_clipped = np.zeros(n, bool)
+        self.seen_error = np.zeros(n)  # max_i |q̂_i − q_i| of the pose the law saw
         self._views: dict[tuple, dict[str, np.ndarray]] = {}
 
     @property
@@ -137,6 +139,13 @@ class OnlineMetrics:
             for name, view in views.items():
                 getattr(self, name)[..., rows] = view
         return mag
+
+    def update_seen(self, rows: Rows, q_true: np.ndarray, q_seen: np.ndarray) -> None:
+        """Add the error of the poses q_seen (3, n) the law of robots ``rows`` saw against
+        the true ones (3, n) at this step (heading difference wrapped)."""
+        d = np.abs(q_seen - q_true)
+        d[2] = np.abs(d[2] - 2.0 * math.pi * np.round(d[2] / (2.0 * math.pi)))
+        self.seen_error[rows] = np.maximum(self.seen_error[rows], d.max(axis=0))
 
     # ------------------------------------------------------------------ results
 

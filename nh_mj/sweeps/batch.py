@@ -66,6 +66,7 @@ from mujoco import batch as mjbatch
 from nh_mj.core.drive_train import DriveConstants, DriveTrain, drive_elements
 from nh_mj.core.realism import RealismElement
 from nh_mj.core.sense_chain import SenseChain, sense_elements
+from nh_mj.core.signals import true_error
 from nh_mj.sim import robot_model
 from nh_mj.sim.build import PAYLOAD_BODY
 from nh_mj.sim.disturbances import Disturbance, FrictionChange, PayloadStep
@@ -93,12 +94,13 @@ class RobotSpec:
     controller: the law (vectorised if its class declares a ``batch_form``, else robot
     by robot through its ``step``, as the runner calls it). pose (x, y, θ; θ = 0 faces
     +y) and velocity (v1, v2) at t = 0. duration (s); substeps: physics steps per control
-    step. payload, wheel_friction (sliding), wheel_damping (N·m·s/rad), supply (V, the ctrlrange
-    ±supply): None keeps the model's. sensors: a :class:`nh_mj.sim.kernel.Sensors`,
-    None for the true state. abort_error: the largest max |e_i| (m or rad) before the
-    robot is stopped, as ``expect.abort_error``. events: its disturbances. realism: its
-    drive train's and sensing chain's elements (:mod:`nh_mj.core.realism`);
-    current_limit: the driver's (A), which a ``driver`` element enforces.
+    step. payload, wheel_friction (sliding), wheel_damping (N·m·s/rad), wheel_frictionloss
+    (N·m), supply (V, the ctrlrange ±supply): None keeps the model's. sensors: a
+    :class:`nh_mj.sim.kernel.Sensors`, None for the true state. abort_error: the largest
+    max |e_i| (m or rad) before the robot is stopped, as ``expect.abort_error``. events:
+    its disturbances. realism: its drive train's and sensing chain's elements
+    (:mod:`nh_mj.core.realism`); current_limit: the driver's (A), which a ``driver``
+    element enforces.
     """
 
     controller: Any
@@ -109,6 +111,7 @@ class RobotSpec:
     payload: Payload | None = None
     wheel_friction: float | None = None
     wheel_damping: float | None = None
+    wheel_frictionloss: float | None = None
     supply: float | None = None
     sensors: Any = None
     abort_error: float = math.inf
@@ -153,8 +156,9 @@ class RobotResult:
     after which max_i |e_i| stays below it, None if it never does. Peaks of |V| asked and
     applied (V) and |I| (A); clipped_time: time the held voltage differed from the ask (the
     supply's clip or the law's own bound) (s);
-    energy: ∫ V·I dt (J). samples: the records at the requested times (None where the
-    run had stopped); last: the last record."""
+    energy: ∫ V·I dt (J). seen_error: the largest max_i |q̂_i − q_i| of the pose the law
+    saw against the truth (0: it saw the truth). samples: the records at the requested
+    times (None where the run had stopped); last: the last record."""
 
     status: str
     reason: str
@@ -171,6 +175,7 @@ class RobotResult:
     peak_I: float
     clipped_time: float
     energy: float
+    seen_error: float
     samples: tuple[Sample | None, ...]
     last: Sample | None
 
@@ -219,6 +224,9 @@ class _Block:
         sense = [sense_elements(s.realism) for s in specs]
         self.chain = SenseChain(sense, np.repeat(io.gear_col, n, axis=1), self.period,
                                 io.encoder_velocity) if any(sense) else None
+        # the laws may see a pose other than the truth: the metrics keep the truth's error
+        self.pose_seen = not self.sensing.perfect or bool(self.chain
+                                                          and self.chain.estimates_pose)
         self.drive_elements = [drive_elements(s.realism) for s in specs]
         self.train: DriveTrain | None = None  # made in bind, which knows the supplies
         # dm_control: step_limit = time_limit / (timestep · n_sub_steps), LAST at >= it
@@ -384,6 +392,11 @@ class BatchRun:
             for i, s in enumerate(specs):
                 if s.wheel_damping is not None:
                     damping[i, io.wheel_dofs] = s.wheel_damping
+        if any(s.wheel_frictionloss is not None for s in specs):
+            frictionloss = b.expand("dof_frictionloss")
+            for i, s in enumerate(specs):
+                if s.wheel_frictionloss is not None:
+                    frictionloss[i, io.wheel_dofs] = s.wheel_frictionloss
         ranges = np.repeat(io.ctrlrange[None], self.n, axis=0)
         for i, s in enumerate(specs):
             if s.supply is not None:
@@ -522,7 +535,8 @@ class BatchRun:
         if block.chain is not None:
             angles = (self.io.wheel_angles(self.qpos[rows]) if block.chain.needs_angles
                       else None)
-            qv, current, omega = block.chain.measure(qv, current, omega, angles, block.local)
+            qv, current, omega = block.chain.measure(qv, current, omega, angles, block.local,
+                                                     truth=truth[0])
         if block.vectorised:
             V, sent, e = block.law.evaluate_batch(t, qv, current, omega)
         else:
@@ -533,6 +547,10 @@ class BatchRun:
                 x, y, th, v1, v2 = qv_l[i]
                 V[:, i], sent[:, i], e[:, i] = block.laws[li](
                     t, (x, y, th), (v1, v2), tuple(cur_l[i]), tuple(om_l[i]))
+        if block.pose_seen:  # as the single run's record: the true pose and its error
+            e = true_error(e, truth[0][:3], qv[:3])
+            self.metrics.update_seen(rows, truth[0][:3], qv[:3])
+            qv = np.vstack((truth[0][:3], qv[3:]))
         applied = block.drive.applied(sent, block.sel)
         if block.train is not None:  # as the single run's task: clip, the train, clip
             applied = block.drive.applied(
@@ -603,11 +621,11 @@ class BatchRun:
         rms_l, max_l = rms.transpose(2, 0, 1).tolist(), mx.transpose(2, 0, 1).tolist()
         settle = [[None if math.isnan(x) else x for x in row] for row in mt.settle.T.tolist()]
         scalars = np.column_stack((mt.records, mt.t_last, *mt.peaks, mt.clipped_time,
-                                   mt.energy)).tolist()
+                                   mt.energy, mt.seen_error)).tolist()
         results: list[RobotResult | None] = [None] * self.n
         for sim, robot in enumerate(self.order):
             status = self.status[sim]
-            records, t_end, pV, pVa, pI, clipped, energy = scalars[sim]
+            records, t_end, pV, pVa, pI, clipped, energy, seen = scalars[sim]
             results[robot] = RobotResult(
                 status=status if status != "running" else "completed",
                 reason=self.reason[sim],
@@ -617,7 +635,8 @@ class BatchRun:
                 max_e=tuple(tuple(r) for r in max_l[sim]),
                 thresholds=mt.thresholds, settling=tuple(settle[sim]),
                 peak_V=pV, peak_V_applied=pVa, peak_I=pI, clipped_time=clipped,
-                energy=energy, samples=tuple(_sample_of(row) for row in self.samples[sim]),
+                energy=energy, seen_error=seen,
+                samples=tuple(_sample_of(row) for row in self.samples[sim]),
                 last=_sample_of(self.last[sim]))
         return BatchResult(robots=results, bytes_per_robot=self.bytes_per_robot(),
                            physics_steps=self.physics_steps, robot_steps=self.robot_steps)

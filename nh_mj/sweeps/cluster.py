@@ -174,7 +174,13 @@ def execute(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
                                      key=f"nh-mj-chunk-{c.index}-{time.time_ns()}"): c
                        for c in todo}
             for future in as_completed(futures):
-                finished(futures[future], future.result())
+                # Dropped once its rows are written: while the client holds a future, the
+                # scheduler keeps its result in the memory of the worker that ran it, and
+                # holding them all kept every row of the sweep (as Python dicts, about
+                # 2.5 kB a run) in the workers until the end.
+                chunk = futures.pop(future)
+                finished(chunk, future.result())
+                del future
         finally:
             client.close()
             if cluster is not None:
@@ -183,6 +189,13 @@ def execute(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
 
 
 def collect(out_dir: Path, chunks: list[Chunk]) -> pd.DataFrame:
-    """The table of the chunk files, one row per run, in run order."""
+    """The table of the chunk files, one row per run, in run order: columnar (one pandas
+    frame, read file by file), never a Python object per row. The chunks of
+    :func:`plan_chunks` hold consecutive runs in their order, so the concatenation is in
+    run order already and is not sorted again (a sort copies the whole table)."""
     frames = [pd.read_parquet(out_dir / CHUNK_DIR / c.file) for c in chunks]
-    return pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
+    table = pd.concat(frames, ignore_index=True)
+    del frames
+    if not table["run"].is_monotonic_increasing:
+        table = table.sort_values("run", ignore_index=True)
+    return table

@@ -90,7 +90,8 @@ def _numeric(values: list[Any]) -> bool:
 def pictures(sweep: Sweep, table: pd.DataFrame, out_dir: Path) -> list[Path]:
     axes = sweep.spec.axes
     grid = [a.key for a in axes if (a.linspace is not None or a.values is not None)
-            and _numeric(a.points(np.random.default_rng(0))) and len(set(table[a.key])) > 1]
+            and _numeric(a.points(np.random.default_rng(0)))
+            and table[a.key].nunique(dropna=False) > 1]  # columnwise: no object per run
     random = [a.key for a in axes if a.draws is not None]
     paths: list[Path] = []
     if len(grid) >= 2:

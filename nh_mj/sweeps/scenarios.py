@@ -121,7 +121,9 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
             controller=controller, pose=tuple(sc.initial_state.pose),
             velocity=tuple(sc.initial_state.velocity), duration=sc.duration,
             substeps=sc.substeps, payload=payload, wheel_friction=sc.robot.wheel_friction,
-            wheel_damping=sc.robot.wheel_damping, supply=setup.supply, sensors=_sensors(sc),
+            wheel_damping=sc.robot.wheel_damping,
+            wheel_frictionloss=sc.robot.wheel_frictionloss, supply=setup.supply,
+            sensors=_sensors(sc),
             abort_error=sc.expect.abort_error, events=disturbances_of(sc),
             realism=realism_of(sc), current_limit=math.inf if sc.motors.current_limit is None
             else sc.motors.current_limit))

@@ -1,0 +1,182 @@
+"""Running a study: each block on its engine (``nh-mj compare``'s :func:`compare`, ``nh-mj
+sweep``'s :func:`run_sweep`), its rows reduced to the study's metrics, the claims judged,
+and every number written to study.json with where and how it was made.
+
+study.json::
+
+    {"study": {file, description, prose, short, digest, metrics: [{name, unit, label,
+               meaning, window}]},
+     "provenance": {git_revision, git_dirty, nh_mj, mujoco, numpy, python, machine,
+                    processor, cpu_model, cpus, system, started, wall_time_s},
+     "runs": [{id, kind, description, prose, source (as the file gives it: a scenario
+               name or path, a sweep file's path, or "inline"), laws, keys, set, count,
+               expect_time_s, wall_time_s,
+               rows: [{law, status, message, point: {key: value}, metrics: {name: value}}]}],
+     "claims": [the result of nh_mj.studies.claims.judge, one per claim]}
+
+Times in s, metric values in their declared units (null: not measured).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+from nh_mj.core.metric_set import BY_NAME, expect_time
+from nh_mj.run.evaluate import strict_json
+from nh_mj.studies.claims import judge
+from nh_mj.studies.render import STUDY_JSON, STUDY_MD, render
+from nh_mj.studies.spec import ComparePlan, Plan, Study, SweepPlan, plan_keys
+
+RUN_FIELDS = ("description", "kind", "count", "expect_time_s", "wall_time_s")
+"""The fields of a run block that prose placeholders may read (``{runs.<id>.<field>}``)."""
+STUDY_FIELDS = ("file", "description", "short", "digest")
+"""The fields of study.json's ``study`` that prose placeholders may read."""
+PROVENANCE_FIELDS = ("git_revision", "git_dirty", "nh_mj", "mujoco", "numpy", "python",
+                     "machine", "processor", "cpu_model", "cpus", "system", "started",
+                     "wall_time_s")
+"""The fields of study.json's ``provenance`` (all of them readable by placeholders)."""
+
+
+def _number(value: Any) -> Any:
+    """A table cell as JSON: numpy scalars to Python, NaN (pandas' null) to None."""
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _compare_rows(plan: ComparePlan, folder: Path, metrics: list[str]
+                  ) -> list[dict[str, Any]]:
+    from nh_mj.run.compare import compare
+
+    rows = compare(plan.scenario, plan.source, list(plan.laws), folder, file=plan.file,
+                   log=False)
+    return [{"law": r.kind, "status": r.status, "message": r.message, "point": {},
+             "metrics": {m: r[m] for m in metrics}} for r in rows]
+
+
+def _sweep_rows(plan: SweepPlan, folder: Path, metrics: list[str], workers: int
+                ) -> list[dict[str, Any]]:
+    from nh_mj.sweeps.run import run_sweep
+
+    table = run_sweep(plan.sweep, folder, workers=workers)
+    keys = plan_keys(plan)
+    return [{"law": row["controller"], "status": row["status"],
+             "message": _number(row["reason"]) or "",
+             "point": {k: _number(row[k]) for k in keys},
+             "metrics": {m: _number(row[m]) for m in metrics}}
+            for row in table.to_dict("records")]
+
+
+def _expect_time(plan: Plan) -> float | None:
+    """The block's expect time (s): the one of its runs, None if they differ."""
+    if isinstance(plan, ComparePlan):
+        return expect_time(plan.scenario)
+    times = {expect_time(plan.sweep.scenario(i)) for i in range(plan.sweep.count)}
+    return times.pop() if len(times) == 1 else None
+
+
+def run_block(plan: Plan, folder: Path, metrics: list[str], workers: int = 1
+              ) -> dict[str, Any]:
+    """Run one block into ``folder`` (the engine's own outputs); its study.json entry."""
+    start = time.perf_counter()
+    block = plan.block
+    if isinstance(plan, ComparePlan):
+        rows = _compare_rows(plan, folder, metrics)
+        kind, source, count = "compare", block.compare, len(plan.laws)
+        laws = list(plan.laws)
+    else:
+        rows = _sweep_rows(plan, folder, metrics, workers)
+        kind, count = "sweep", plan.sweep.count
+        source = block.sweep if isinstance(block.sweep, str) else "inline"
+        laws = sorted({r["law"] for r in rows})
+    return {"id": block.id, "kind": kind, "description": block.description,
+            "prose": block.prose, "source": source, "laws": laws,
+            "keys": list(plan_keys(plan)), "set": dict(plan.set), "count": count,
+            "expect_time_s": _expect_time(plan),
+            "wall_time_s": time.perf_counter() - start, "rows": rows}
+
+
+def _git(*args: str) -> str | None:
+    root = Path(__file__).resolve().parents[2]
+    try:
+        out = subprocess.run(["git", "-C", str(root), *args], capture_output=True,
+                             text=True, timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip()
+
+
+def _cpu_model() -> str | None:
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() in ("model name", "Model", "Hardware"):
+            return value.strip()
+    return None
+
+
+def provenance() -> dict[str, Any]:
+    """Where and with what the numbers were made: the git revision (and whether tracked
+    files differed from it), the versions, the machine."""
+    import mujoco
+    import numpy
+
+    import nh_mj
+
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {"git_revision": _git("rev-parse", "HEAD"),
+            "git_dirty": None if status is None else bool(status),
+            "nh_mj": nh_mj.__version__, "mujoco": mujoco.__version__,
+            "numpy": numpy.__version__, "python": platform.python_version(),
+            "machine": platform.machine(), "processor": platform.processor(),
+            "cpu_model": _cpu_model(), "cpus": os.cpu_count(), "system": platform.system()}
+
+
+def run_study(study: Study, runs_dir: Path, *, short: bool = False, workers: int = 1,
+              on_block: Any = None) -> dict[str, Any]:
+    """Run every block of ``study`` (its short form if ``short``) into
+    ``runs_dir/<block id>/``; the study.json document. ``on_block(block_json)`` after
+    each block."""
+    spec = study.spec
+    started = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    start = time.perf_counter()
+    runs = []
+    for plan in study.plans(short):
+        runs.append(run_block(plan, runs_dir / plan.block.id, list(spec.metrics), workers))
+        if on_block is not None:
+            on_block(runs[-1])
+    claims = [judge(c.model_dump(mode="json"), runs) for c in spec.claims]
+    meta = {"file": study.file, "description": spec.description, "prose": spec.prose,
+            "short": short, "digest": study.digest(short),
+            "metrics": [{"name": m, "unit": BY_NAME[m].unit, "label": BY_NAME[m].label,
+                         "meaning": BY_NAME[m].meaning, "window": BY_NAME[m].window.text}
+                        for m in spec.metrics]}
+    prov = {**provenance(), "started": started, "wall_time_s": time.perf_counter() - start}
+    return {"study": meta, "provenance": prov, "runs": runs, "claims": claims}
+
+
+def dumps(doc: dict[str, Any]) -> str:
+    """study.json's text: strict JSON (no NaN), indented, one trailing newline."""
+    return json.dumps(strict_json(doc), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def write_study(doc: dict[str, Any], out_dir: Path) -> tuple[Path, Path]:
+    """Write study.json and the page rendered from it (study.md) into ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    text = dumps(doc)
+    (out_dir / STUDY_JSON).write_text(text)  # first: kept if the page cannot be made
+    (out_dir / STUDY_MD).write_text(render(json.loads(text)))  # as --render and --check
+    return out_dir / STUDY_JSON, out_dir / STUDY_MD
