@@ -264,3 +264,16 @@ def test_cross_law_short_form_end_to_end_and_its_check(tmp_path: Path, capsys) -
     assert main(["study", str(CROSS_LAW), "--render", str(out)]) == 0
     assert (out / "study.md").read_text() == page
     assert main(["study", str(CROSS_LAW), "--check", str(out)]) == 0
+
+
+def test_the_committed_cross_law_page_is_what_its_json_renders_to() -> None:
+    """docs/studies/cross_law: the page equals what its study.json renders to, and that
+    JSON was made from the committed study file and the scenarios it reads (its digest)."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-m", "nh_mj.cli", "study", "studies/cross_law.yaml",
+                          "--check", "docs/studies/cross_law"], cwd=root, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr

@@ -19,6 +19,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -169,14 +170,20 @@ def simulate(plant: IdealPlant, controller: Controller, s0: np.ndarray, duration
         if k == n:
             break
         # what the law sends (its own bound included), through the drive
-        held = drive.applied_one(step.V_applied)
-        sol = solve_ivp(lambda _t, y, V=held: plant.rhs(y, V), (t, times[k + 1]), s,
-                        method="DOP853", rtol=rtol, atol=atol)
-        if not sol.success:
-            raise DivergenceError(f"ideal plant: solve_ivp failed at t = {t:.4f} s: "
-                                  f"{sol.message}")
-        s = sol.y[:, -1]
+        s = held_step(plant.rhs, s, t, times[k + 1], drive.applied_one(step.V_applied), rtol,
+                      atol, "ideal plant")
     return ClosedLoopRun(steps=steps, states=states)
+
+
+def held_step(rhs: Callable[[np.ndarray, Any], np.ndarray], s: np.ndarray, t0: float,
+              t1: float, V: Any, rtol: float, atol: float, plant: str) -> np.ndarray:
+    """The state at t1 (s) from s at t0 under the voltages V held (zero-order hold), by
+    ``solve_ivp`` (DOP853) on ṡ = rhs(s, V); DivergenceError naming ``plant`` if it fails."""
+    sol = solve_ivp(lambda _t, y: rhs(y, V), (t0, t1), s, method="DOP853", rtol=rtol,
+                    atol=atol)
+    if not sol.success:
+        raise DivergenceError(f"{plant}: solve_ivp failed at t = {t0:.4f} s: {sol.message}")
+    return sol.y[:, -1]
 
 
 def _check(s: np.ndarray, t: float) -> None:

@@ -48,10 +48,9 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from nh_mj.core.params import PlantParams
-from nh_mj.core.plant import DivergenceError
+from nh_mj.core.plant import DivergenceError, held_step
 from nh_mj.core.trailer import TrailerTrain
 from nh_mj.core.trailer_dynamics import TrailerParams
 
@@ -235,11 +234,6 @@ def simulate(plant: TrailerPlant, law: VoltageLaw, s0: ArrayLike, duration: floa
         states[j] = s
         if j == n_steps:
             break
-        held = plant.applied(step.V)
-        sol = solve_ivp(lambda _t, y, V=held: plant.rhs(y, V), (t, times[j + 1]), s,
-                        method="DOP853", rtol=rtol, atol=atol)
-        if not sol.success:
-            raise DivergenceError(f"trailer plant: solve_ivp failed at t = {t:.4f} s: "
-                                  f"{sol.message}")
-        s = sol.y[:, -1]
+        s = held_step(plant.rhs, s, t, times[j + 1], plant.applied(step.V), rtol, atol,
+                      "trailer plant")
     return TrailerRun(t=times, states=states, steps=steps)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from pydantic import ValidationError
+
 from nh_mj.io.schema_types import POS_MIN
 
 
@@ -122,3 +124,15 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
             return (f"{path}.{head}" if path else head), tail
         return path, msg
     return path, f"{err['msg'][0].lower()}{err['msg'][1:]}, got {got!r}"
+
+
+def validated(model: Any, data: Any, file: str, error: type[ScenarioError]) -> Any:
+    """``model.model_validate(data)`` of a loaded YAML document, or ``error(file, path,
+    problem)`` (one line) for a document that is not a mapping or its first problem."""
+    if not isinstance(data, dict):
+        raise error(file, "", "must be a YAML mapping of keys to values")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        path, problem = first_problem(exc.errors())
+        raise error(file, path, problem) from None

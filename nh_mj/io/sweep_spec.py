@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from nh_mj.io.scenario import (
     Scenario,
@@ -42,7 +42,7 @@ from nh_mj.io.scenario import (
     scenario_model,
     scenario_path,
 )
-from nh_mj.io.schema_errors import first_problem
+from nh_mj.io.schema_errors import validated
 from nh_mj.io.schema_types import SchemaModel
 
 MAX_RUNS_WITHOUT_YES = 100_000
@@ -307,13 +307,7 @@ def _base_data(spec: SweepSpec, file: str) -> tuple[dict[str, Any], str]:
 
 def parse_sweep(data: Any, file: str, *, yes: bool = False) -> Sweep:
     """Validate a loaded sweep document; SweepError (one line) on the first problem."""
-    if not isinstance(data, dict):
-        raise SweepError(file, "", "must be a YAML mapping of keys to values")
-    try:
-        spec = SweepSpec.model_validate(data)
-    except ValidationError as exc:
-        path, problem = first_problem(exc.errors())
-        raise SweepError(file, path, problem) from None
+    spec = validated(SweepSpec, data, file, SweepError)
     for i, axis in enumerate(spec.axes):
         try:
             path = parse_key(axis.key)

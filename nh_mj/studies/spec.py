@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from nh_mj.core.metric_set import METRIC_NAMES
 from nh_mj.io.scenario import (
@@ -52,7 +52,7 @@ from nh_mj.io.scenario import (
     read_yaml,
     scenario_path,
 )
-from nh_mj.io.schema_errors import first_problem
+from nh_mj.io.schema_errors import validated
 from nh_mj.io.schema_types import SchemaModel
 from nh_mj.io.sweep_spec import Axis, Sweep, check_key, parse_key, parse_sweep, set_key
 from nh_mj.studies import template
@@ -416,13 +416,7 @@ def _check_prose(spec: StudySpec, file: str) -> None:
 def parse_study(data: Any, file: str) -> Study:
     """Validate a loaded study document (both forms); StudyError (one line) on the first
     problem."""
-    if not isinstance(data, dict):
-        raise StudyError(file, "", "must be a YAML mapping of keys to values")
-    try:
-        spec = StudySpec.model_validate(data)
-    except ValidationError as exc:
-        path, problem = first_problem(exc.errors())
-        raise StudyError(file, path, problem) from None
+    spec = validated(StudySpec, data, file, StudyError)
     for i, name in enumerate(spec.metrics):
         if name not in METRIC_NAMES:
             raise StudyError(file, f"metrics[{i}]", f"unknown metric {name!r}; declared: "
