@@ -295,14 +295,21 @@ def _base_data(spec: SweepSpec, file: str) -> tuple[dict[str, Any], str]:
         data["plugins"] = [str((path.parent / p).resolve()) for p in data.get("plugins", [])]
         where = str(path)
     for key, value in spec.set.items():
-        try:
-            path = parse_key(key)
-        except ValueError as exc:
-            raise SweepError(file, f"set.{key}", str(exc)) from None
-        if (problem := check_key(path)) is not None:
-            raise SweepError(file, f"set.{key}", problem)
-        set_key(data, path, value)
+        set_key(data, checked_key(key, file, f"set.{key}", SweepError), value)
     return data, where
+
+
+def checked_key(key: str, file: str, where: str, error: type[ScenarioError]
+                ) -> list[str | int]:
+    """The parsed key path of a scenario key (``"initial_state.pose[0]"``), or
+    ``error(file, where, problem)`` (one line) if it is malformed or names no field."""
+    try:
+        path = parse_key(key)
+    except ValueError as exc:
+        raise error(file, where, str(exc)) from None
+    if (problem := check_key(path)) is not None:
+        raise error(file, where, problem)
+    return path
 
 
 def parse_sweep(data: Any, file: str, *, yes: bool = False) -> Sweep:

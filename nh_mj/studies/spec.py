@@ -54,7 +54,7 @@ from nh_mj.io.scenario import (
 )
 from nh_mj.io.schema_errors import validated
 from nh_mj.io.schema_types import SchemaModel
-from nh_mj.io.sweep_spec import Axis, Sweep, check_key, parse_key, parse_sweep, set_key
+from nh_mj.io.sweep_spec import Axis, Sweep, checked_key, parse_key, parse_sweep, set_key
 from nh_mj.studies import template
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
@@ -242,12 +242,7 @@ def _laws(value: list[str] | str | None, file: str, where: str) -> tuple[str, ..
 
 def _check_set(values: dict[str, Any], file: str, where: str) -> None:
     for key in values:
-        try:
-            path = parse_key(key)
-        except ValueError as exc:
-            raise StudyError(file, f"{where}.{key}", str(exc)) from None
-        if (problem := check_key(path)) is not None:
-            raise StudyError(file, f"{where}.{key}", problem)
+        checked_key(key, file, f"{where}.{key}", StudyError)
 
 
 def _resolve_path(name: str, file: str) -> Path:
