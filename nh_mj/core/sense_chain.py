@@ -210,7 +210,8 @@ class SenseChain:
             qv = qv.copy()
             qv[3:] = np.where(present, self.encoder(omega), qv[3:])
             signals["counts"] = self.encoders.counts[:, cols]
-            period_v = self.encoder(self.encoders.period_speed), present
+            if self.estimator is not None:  # what odometry integrates, only for it
+                period_v = self.encoder(self.encoders.period_speed), present
         if self.sensors is not None:
             current = self.sensors.measure(current, cols)
             signals["I_sensed"] = current
