@@ -13,7 +13,6 @@ import pytest
 
 from nh_mj.core import lmi
 from nh_mj.core.chained import ErrorDynamics
-from nh_mj.core.controllers.fu_levels import LMISettings
 from nh_mj.core.lmi import (
     ALPHA_SEARCH_MAX,
     FORM_SCALED,
@@ -24,6 +23,7 @@ from nh_mj.core.lmi import (
     design_gain,
     largest_feasible_alpha,
 )
+from nh_mj.core.lmi_settings import LMISettings
 from nh_mj.core.reference import Ellipse, heading_band
 
 

@@ -14,11 +14,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from nh_mj.core.lmi import LMIOptions, design_gain
+from nh_mj.core.lmi_settings import LMIDesignSettings
 from nh_mj.core.params import PlantParams
 from nh_mj.core.plant import IdealPlant
 from nh_mj.core.trailer_dynamics import TrailerParams, coriolis_matrix, mass_matrix
-from nh_mj.core.trailer_law import ChainedSine, TrailerLaw, TrailerLawOptions
+from nh_mj.core.trailer_law import TrailerLaw, TrailerLawOptions
 from nh_mj.core.trailer_plant import TrailerPlant, initial_state, simulate
+from nh_mj.core.trailer_reference import ChainedSine
 
 EPS = np.finfo(float).eps
 H = 1e-20
@@ -37,7 +39,7 @@ def _plant(k: int) -> TrailerPlant:
 
 def _law(k: int, reference: ChainedSine) -> TrailerLaw:
     return TrailerLaw(_plant(k), reference, RATE,
-                      TrailerLawOptions(lmi=LMIOptions(alpha=ALPHA[k])))
+                      TrailerLawOptions(lmi=LMIDesignSettings(alpha=ALPHA[k])))
 
 
 def _states(k: int, rng: np.random.Generator, m: int) -> np.ndarray:

@@ -128,41 +128,32 @@ def test_trailer_geometry(train: tuple[int, mujoco.MjModel]) -> None:
     assert data.ncon == 2 + 2 * k  # every wheel, and only the wheels, touches the floor
 
 
-def trailer_params(model: mujoco.MjModel) -> tuple[TrailerParams, float]:
-    """(TrailerParams, half track Et) of trailer 1 from the compiled model: m_t = its
-    mass + 2 Jw/P², J_t = its yaw inertia about the axle midpoint + 2 Jw Et²/P² (the
-    wheel spin inertia Jw folded in as the tractor's is in RobotParams), d its axle's
-    distance behind the hitch. Read at the reference pose (hitch 0, every body level)."""
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    body = model.body("trailer1").id
-    axle = data.xipos[body]
-    parts = [body] + [model.body(f"trailer1_wheel_{s}").id for s in SIDES]
-    mass = sum(float(model.body_mass[b]) for b in parts)
-    yaw = 0.0
-    for b in parts:
-        rot = data.ximat[b].reshape(3, 3)
-        yaw += ((rot @ np.diag(model.body_inertia[b]) @ rot.T)[2, 2]
-                + model.body_mass[b] * float(np.sum((data.xipos[b, :2] - axle[:2]) ** 2)))
-    wheel = model.body("trailer1_wheel_right").id
-    P = float(model.geom("trailer1_wheel_right_collision").size[1])
-    Et = float(model.body_pos[wheel][0])
-    spin = float(model.body_inertia[wheel][0])  # principal axes = body axes; hinge about −x
-    spin += float(model.dof_armature[_dof(model, "trailer1_wheel_right")])
-    d = float(np.linalg.norm(data.xanchor[model.joint("hitch1").id] - axle))
-    return TrailerParams(m_t=mass + 2 * spin / P**2, J_t=yaw + 2 * spin * Et**2 / P**2, d=d), Et
-
-
-def test_trailer_params_are_the_readmes(model: mujoco.MjModel) -> None:
+def test_trailer_params_are_the_readmes(train: tuple[int, mujoco.MjModel]) -> None:
     # README: 2.5 kg frame + 2 × 0.25 kg wheels, Jw = 3.125e-4 kg m², P = 0.05 m, Et = 0.2 m;
     # m_t = 3 + 2 Jw/P² = 3.25 kg, J_t = 0.0574167 + 2 (1.75e-4 + 0.25 Et²) + 2 Jw Et²/P²
-    # = 0.0877667 kg m²; 1e-12 relative: a few roundings of the compiled doubles
-    params, Et = trailer_params(model)
-    assert Et == 0.2
-    assert params.d == pytest.approx(D, rel=1e-15)
-    assert params.m_t == pytest.approx(3.25, rel=1e-12)
-    assert params.J_t == pytest.approx(0.0574167 + 2 * (1.75e-4 + 0.25 * 0.04) + 0.01,
-                                       rel=1e-12)
+    # = 0.0877667 kg m², the same for every trailer; 1e-12 relative: a few roundings of
+    # the compiled doubles
+    k, model = train
+    params = rm.trailer_params(model)
+    assert rm.trailer_count(model) == len(params) == k
+    for i, p in enumerate(params, start=1):
+        assert rm.trailer_half_track(model, i) == 0.2
+        assert p.d == pytest.approx(D, rel=1e-15)
+        assert p.m_t == pytest.approx(3.25, rel=1e-12)
+        assert p.J_t == pytest.approx(0.0574167 + 2 * (1.75e-4 + 0.25 * 0.04) + 0.01, rel=1e-12)
+
+
+def test_robot_params_are_the_tractors(train: tuple[int, mujoco.MjModel]) -> None:
+    """The robot's parameters of a model with trailers are the tractor's alone: those of
+    models/diffdrive (a different file, the same tractor), to rounding of the sums (the
+    bodies are summed in another order); its centre of mass stays at O."""
+    _, trailer_model = train
+    alone = rm.load_model()
+    mine, robot = rm.robot_params(trailer_model), rm.robot_params(alone)
+    for name in ("m", "I0", "wheel_radius", "half_axle"):
+        assert getattr(mine, name) == pytest.approx(getattr(robot, name), rel=1e-14)
+    np.testing.assert_allclose(rm.com_offset(trailer_model), rm.com_offset(alone), atol=1e-15)
+    assert rm.trailer_count(alone) == 0 and rm.trailer_params(alone) == ()
 
 
 # ------------------------------------------------------------------- kinematics on the floor
@@ -299,7 +290,7 @@ def test_reduced_dynamics_match_mujocos_inverse_dynamics(model: mujoco.MjModel) 
     physical one, J_t off by 1 %, moves τ by up to 3.2e-5 N·m on this trajectory
     (asserted > 1e-5 N·m), 3e7 × the tolerance."""
     robot = rm.robot_params(rm.load_model())  # the tractor alone (identical, see above)
-    trailer, Et = trailer_params(model)
+    trailer, Et = rm.trailer_params(model)[0], rm.trailer_half_track(model, 1)
     P = robot.wheel_radius
     free = mujoco.MjModel.from_xml_path(str(SCENES[1]))
     free.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT

@@ -19,15 +19,17 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from nh_mj.core.controllers.base import Controller
 from nh_mj.core.params import PlantParams
 from nh_mj.core.robot_io import Drive, Sensing
 from nh_mj.core.signals import signal_array, true_error
+
+if TYPE_CHECKING:  # the controllers' package registers laws that use this module
+    from nh_mj.core.controllers.base import Controller
 
 
 class DivergenceError(RuntimeError):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -345,7 +346,21 @@ class Tabulated:
                          vd=(u2 + x3 * u1, u1))
 
 
-Curve = Ellipse | Tabulated | Line | FigureEight
+class Curve(Protocol):
+    """What a reference curve is to the laws: :class:`Ellipse`, :class:`Tabulated`,
+    :class:`Line`, :class:`FigureEight`, and the train's
+    :class:`~nh_mj.core.trailer_reference.TrainReference`. Hashable (frozen dataclasses):
+    the heading band of a (curve, law) pair is computed once."""
+
+    @property
+    def period(self) -> float:
+        """The span over which Assumption 1 is checked (s)."""
+
+    def heading_rate(self, t: FloatArray) -> FloatArray:
+        """The reference heading rate θ̇d (rad/s) at times t (s)."""
+
+    def sample(self, t: float) -> RefSample:
+        """The reference at time t (s)."""
 
 
 @dataclass(frozen=True)

@@ -29,22 +29,25 @@ q̇ = S(q) ν, ν̇ from the law's model at the measured current. Ġ inside I* i
 derivative along q̇; the complex step cannot be nested in itself, so Ġ is taken by
 forward-mode dual numbers over the complex numbers (:class:`_Dual`), exact as well.
 
-The reference (:class:`ChainedSine`) is a trajectory of the chained system of order n in
-closed form: u1d constant, u2d a sinusoid (or zero: a straight line).
+The reference (:class:`~nh_mj.core.trailer_reference.ChainedSine`) is a trajectory of the
+chained system of order n in closed form: u1d constant, u2d a sinusoid (or zero: a
+straight line).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nh_mj.core.controllers.fu2018 import current_loop_bound
-from nh_mj.core.lmi import LMIDesign, LMIOptions, design_gain
+from nh_mj.core.current_loop import current_loop_bound
+from nh_mj.core.lmi import LMIDesign, design_gain
+from nh_mj.core.lmi_settings import LMIDesignSettings
+from nh_mj.core.options import check_bounds, option
 from nh_mj.core.trailer_plant import TrailerPlant
+from nh_mj.core.trailer_reference import ChainedSine
 
 Array = NDArray[np.float64] | NDArray[np.complex128]
 FloatArray = NDArray[np.float64]
@@ -113,93 +116,27 @@ class _Dual:
         return _Dual(t, (1.0 + t * t) * self.b)
 
 
-class ChainedReference(NamedTuple):
-    """xd (n,), ud = (u1d, u2d) and u̇d at one time; complex where t is."""
-
-    xd: Array
-    ud: Array
-    ud_dot: Array
-
-
-@dataclass(frozen=True)
-class ChainedSine:
-    """A closed-form trajectory of the chained system of order n (ẋ1 = u1, ẋ2 = u2,
-    ẋj = x(j−1) u1):
-
-        u1d = c,  u2d = A sin(w t),  x1d = x1d0 + c t,
-        xjd = −(A/w) (c/w)^(j−2) cos(w t − (j−2) π/2)   (j = 2..n),  plus xnd0 on xnd.
-
-    For the trailer c = u1d is the last axle's speed along world y (m/s); A = 0 is the
-    straight line along y at lateral offset x_n = −x_k = xnd0 (m).
-
-    Attributes:
-        n: the chained order k + 3.
-        u1d: c (m/s), Assumption 1's d(t) (a constant: the band centre D).
-        amplitude: A (units of x2 per s: rad/(m·s) for n = 4, rad/(m²·s) for n = 5).
-        omega: w (rad/s), > 0.
-        x1d0: x1d at t = 0 (m); xnd0: the constant part of xnd (m).
-    """
-
-    n: int
-    u1d: float
-    amplitude: float = 0.0
-    omega: float = 1.0
-    x1d0: float = 0.0
-    xnd0: float = 0.0
-
-    def __post_init__(self) -> None:
-        if self.n < 3:
-            raise ValueError(f"chained order n must be >= 3, got {self.n}")
-        if not (math.isfinite(self.u1d) and self.u1d != 0.0):
-            raise ValueError(f"Assumption 1 needs u1d != 0, got {self.u1d}")
-        if not self.omega > 0.0:
-            raise ValueError(f"omega must be > 0 rad/s, got {self.omega}")
-
-    @property
-    def period(self) -> float:
-        """2π / w (s)."""
-        return 2.0 * math.pi / self.omega
-
-    def sample(self, t: complex) -> ChainedReference:
-        """The reference at time t (s), real or complex (a complex t gives the complex
-        step of every quantity: xd(t + ih) = xd + ih ẋd to rounding)."""
-        c, A, w = self.u1d, self.amplitude, self.omega
-        j = np.arange(2, self.n + 1)
-        xs = -(A / w) * (c / w) ** (j - 2) * np.cos(w * t - (j - 2) * np.pi / 2.0)
-        xs[-1] = xs[-1] + self.xnd0
-        xd = np.concatenate([[self.x1d0 + c * t], xs])
-        return ChainedReference(xd=xd, ud=np.array([c + 0.0 * t, A * np.sin(w * t)]),
-                                ud_dot=np.array([0.0 * t, A * w * np.cos(w * t)]))
-
-
 @dataclass(frozen=True)
 class TrailerLawOptions:
-    """Gains of the three levels (the n = 3 law's defaults, docs/theory.md §8).
+    """Gains of the three levels (the n = 3 law's defaults, docs/theory.md §8); the
+    options of ``controller.fu2018_trailer`` in a scenario."""
 
-    Attributes:
-        k1: decay rate of y1 (1/s), (24).
-        gamma: weight γ of V1 = γ YᵀPY (−).
-        eps_bandwidth: Γ = this · D_u averaged over the reference (1/s), D_u = HᵀM̄H.
-        current_bandwidth: Λ = this · L (rad/s); must stay below the sampled current
-            loop's bound (docs/theory.md §6).
-        band_fraction: Assumption 1's T = this · |D|, in (0, 1) (−).
-        lmi: options of the design (23).
-    """
-
-    k1: float = 2.0
-    gamma: float = 1.0
-    eps_bandwidth: float = 2.0
-    current_bandwidth: float = 200.0
-    band_fraction: float = 0.25
-    lmi: LMIOptions = field(default_factory=LMIOptions)
+    k1: float = option(2.0, "decay rate of y1 = x1 − x1d, the last axle's y error "
+                       "(1/s), law (24)", gt=0.0)
+    gamma: float = option(1.0, "weight γ of V1 = γ YᵀPY (−)", gt=0.0)
+    eps_bandwidth: float = option(2.0, "Γ = this · D_u averaged over one period of the "
+                                  "reference, D_u = HᵀM̄H (1/s)", gt=0.0)
+    current_bandwidth: float = option(
+        200.0, "Λ = this · L (rad/s); sampled at the control rate fs it must stay below "
+        "2R / (1 − e^(−R/(L fs))) / L (docs/theory.md §6)", gt=0.0)
+    band_fraction: float = option(
+        0.25, "Assumption 1's half-width T = this · |D| (−), D = u1d the last axle's "
+        "speed along y", gt=0.0, lt=1.0)
+    lmi: LMIDesignSettings = field(default_factory=LMIDesignSettings,
+                                   metadata={"doc": "the LMI design (23) of order n"})
 
     def __post_init__(self) -> None:
-        for name in ("k1", "gamma", "eps_bandwidth", "current_bandwidth"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"TrailerLawOptions.{name} must be > 0, "
-                                 f"got {getattr(self, name)}")
-        if not 0.0 < self.band_fraction < 1.0:
-            raise ValueError(f"band_fraction must be in (0, 1), got {self.band_fraction}")
+        check_bounds(self)
 
 
 class Levels(NamedTuple):
@@ -243,8 +180,9 @@ class TrailerLaw:
             raise ValueError(f"the reference has order {reference.n}, the train n = {train.n}")
         D, T = reference.u1d, opt.band_fraction * abs(reference.u1d)
         if design is None:
-            design = design_gain(train.n, D, T, opt.lmi)
-        elif (design.n, design.D, design.T, design.options) != (train.n, D, T, opt.lmi):
+            design = design_gain(train.n, D, T, opt.lmi.lmi_options)
+        elif (design.n, design.D, design.T, design.options) != (train.n, D, T,
+                                                                    opt.lmi.lmi_options):
             raise ValueError(f"the LMI design is for n = {design.n}, D = {design.D}, "
                              f"T = {design.T}, not for this train, reference and options")
         self.design = design

@@ -83,6 +83,8 @@ ROBOT_POSE_TOPIC = "/robot/pose"
 REFERENCE_POSE_TOPIC = "/reference/pose"
 ROBOT_PATH_TOPIC = "/robot/path"
 REFERENCE_PATH_TOPIC = "/reference/path"
+TRAILERS_POSE_TOPIC = "/trailers/pose"
+"""The towed trailers' axle midpoints and headings (a record with trailer_xy)."""
 EVENTS_TOPIC = "/events"
 REALISM_TOPIC = "/realism"
 CAMERA_TOPIC = "/camera"
@@ -247,6 +249,16 @@ def _pose_in_frame(t_ns: int, q: tuple[float, float, float]) -> PoseInFrame:
     return msg
 
 
+def _trailer_poses(t_ns: int, step: typing.Any) -> bytes:
+    """The trailers' poses (x_i, y_i, θ_i) of a tractor–trailer law's record, serialised."""
+    msg = PosesInFrame(timestamp=_stamp(t_ns), frame_id=WORLD_FRAME)
+    xy = step.trailer_xy
+    for i, theta in enumerate(step.trailer_theta):
+        if math.isfinite(theta):
+            _set_pose(msg.poses.add(), (xy[2 * i], xy[2 * i + 1], theta))
+    return msg.SerializeToString()
+
+
 class _Every:
     """Decides whether data at t_ns is due, for data kept every ``period_ns`` of sim time."""
 
@@ -365,6 +377,8 @@ class RunLog:
         for name, media_type, data in attachments:
             self._mcap.attach(log_time=0, create_time=0, name=name, media_type=media_type,
                               data=data)
+        # a law of the tractor–trailer records the trailers' axle midpoints and headings
+        self._trailers = {"trailer_xy", "trailer_theta"} <= {s.name for s in codec.signals}
         self._channels = self._register_channels()
         self._pose_due = _Every(pose_period)
         self._path_due = _Every(path_period)
@@ -381,6 +395,8 @@ class RunLog:
 
         realism = ({REALISM_TOPIC: channel(REALISM_TOPIC, self._realism.message)}
                    if self._realism is not None else {})
+        if self._trailers:
+            realism[TRAILERS_POSE_TOPIC] = channel(TRAILERS_POSE_TOPIC, PosesInFrame)
         return {SIGNALS_TOPIC: channel(SIGNALS_TOPIC, self._codec.message), **realism,
                 ROBOT_POSE_TOPIC: channel(ROBOT_POSE_TOPIC, PoseInFrame),
                 REFERENCE_POSE_TOPIC: channel(REFERENCE_POSE_TOPIC, PoseInFrame),
@@ -428,6 +444,8 @@ class RunLog:
             self._add(ROBOT_POSE_TOPIC, t_ns, _pose_in_frame(t_ns, step.q).SerializeToString())
             self._add(REFERENCE_POSE_TOPIC, t_ns,
                       _pose_in_frame(t_ns, step.qd).SerializeToString())
+            if self._trailers:
+                self._add(TRAILERS_POSE_TOPIC, t_ns, _trailer_poses(t_ns, step))
         if self._path_due.due(t_ns):
             self._write_paths(t_ns, step)
 
@@ -498,8 +516,12 @@ def _record_of(kind: str, msg: Message) -> type:
     (a law not imported here) one made from the message's own fields."""
     registered = REGISTRY.get(kind)
     names = [f.name for f in msg.DESCRIPTOR.fields]
-    if registered is not None and {s.name for s in registered.Record.SIGNALS} <= set(names):
-        return registered.Record
+    # the registered record where it fits the message's names and sizes (fu2018_trailer's
+    # record varies with the number of trailers; its class has the one-trailer record)
+    record = registered.Record if registered is not None else None
+    if record is not None and {s.name for s in record.SIGNALS} <= set(names) and all(
+            len(getattr(msg, s.name)) == s.size for s in record.SIGNALS if s.size):
+        return record
     signals = tuple(Signal(n, None if n == "t" else len(getattr(msg, n)), "", "")
                     for n in names)
     return record_type(f"{kind}_logged", signals[len(COMMON_SIGNALS):])

@@ -17,7 +17,9 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from nh_mj.core.reference import Curve, Ellipse, FigureEight, Line, Tabulated
-from nh_mj.io.schema_types import Angle, Point, Pose, Rate, SchemaModel, Size
+from nh_mj.core.trailer import TrailerTrain
+from nh_mj.core.trailer_reference import ChainedSine, TrainReference
+from nh_mj.io.schema_types import Angle, Coord, Point, Pose, Rate, SchemaModel, Size
 
 
 class ReferenceKind(SchemaModel):
@@ -153,3 +155,34 @@ class FigureEightRef(ReferenceKind):
 
     def curve(self) -> FigureEight:
         return FigureEight(a=self.size, rate=self.rate, center=self.center)
+
+
+@register_reference
+class ChainedSineRef(ReferenceKind):
+    """A reference of a tractor towing trailers (models/diffdrive_trailer), generated in
+    the train's chained form (docs/theory.md, "The tractor–trailer chained form"):
+    u1d = ``speed``, u2d = ``amplitude`` sin(``omega`` t). x1 is the last trailer's axle
+    midpoint along world y (m), x_n = −(its x) (m), so the train advances along +y,
+    snaking about the line x = −``offset``. The tractor's pose along it is the reference
+    of the robot's own laws. Heading convention: θ = 0 faces +y."""
+
+    kind: Literal["chained_sine"]
+    d: tuple[Size] | tuple[Size, Size] = Field(
+        description="hitch-to-axle length of each trailer (m), 1 or 2 trailers: the "
+        "train whose chained coordinates these are (robot.model's, when it tows trailers)")
+    speed: Annotated[float, Field(gt=0.0, le=100.0)] = Field(
+        description="u1d: the last axle's speed along +y (m/s), > 0 (the train drives "
+        "forward); Assumption 1's d(t) for the trailer law")
+    amplitude: Annotated[float, Field(ge=-100.0, le=100.0)] = Field(
+        0.0, description="A of u2d = A sin(omega t) (m^-(n-3)/s, n = 3 + trailers); "
+        "0: a straight line along +y")
+    omega: Rate = Field(1.0, description="w of u2d (rad/s)")
+    start: Coord = Field(0.0, description="x1d at t = 0: the last axle's y (m)")
+    offset: Coord = Field(0.0, description="the constant part of x_n = −x of the last "
+                          "axle (m)")
+
+    def curve(self) -> TrainReference:
+        n = len(self.d) + 3
+        return TrainReference(ChainedSine(n, self.speed, amplitude=self.amplitude,
+                                          omega=self.omega, x1d0=self.start,
+                                          xnd0=self.offset), TrailerTrain(self.d))

@@ -12,7 +12,8 @@ any decoding of ours:
   the law declares (:mod:`nh_mj.core.signals`: ``.e[]`` → e1, e2, e3; ``.lyapunov[]`` →
   lyapunov.V2, …, named by the declaration's labels);
 - ``/xy/robot_path``, ``/xy/reference_path``: ``Points3D`` from the path translations;
-- ``/xy/robot``, ``/xy/reference``: ``Points3D`` markers at the current poses.
+- ``/xy/robot``, ``/xy/reference``: ``Points3D`` markers at the current poses;
+  ``/xy/trailers`` at the towed trailers' axle midpoints (a tractor–trailer run).
 
 Everything Rerun decoded is kept as well (``forward_all``). The timeline is
 ``message_log_time``: the MCAP log time, which is simulation time, shown as a duration.
@@ -39,6 +40,7 @@ from nh_mj.io.mcap_log import (
     ROBOT_PATH_TOPIC,
     ROBOT_POSE_TOPIC,
     SIGNALS_TOPIC,
+    TRAILERS_POSE_TOPIC,
     stored_signals,
 )
 
@@ -55,6 +57,7 @@ _XY = {  # Foxglove pose topic → the x-y entity drawn from it, its radius and 
     REFERENCE_PATH_TOPIC: (f"{XY_ROOT}/reference_path", PATH_RADIUS, (60, 120, 220)),
     ROBOT_POSE_TOPIC: (f"{XY_ROOT}/robot", MARKER_RADIUS, (230, 90, 40)),
     REFERENCE_POSE_TOPIC: (f"{XY_ROOT}/reference", MARKER_RADIUS, (60, 120, 220)),
+    TRAILERS_POSE_TOPIC: (f"{XY_ROOT}/trailers", MARKER_RADIUS, (120, 60, 20)),
 }
 
 
@@ -112,7 +115,7 @@ def _xy_view() -> rrb.Spatial3DView:
     overrides = {entity: rr.Points3D.from_fields(radii=radius, colors=color)
                  for entity, radius, color in _XY.values()}
     return rrb.Spatial3DView(
-        name="x-y path (robot orange, reference blue)", origin="/",
+        name="x-y path (robot orange, reference blue, trailers brown)", origin="/",
         contents=[f"{XY_ROOT}/**"], overrides=overrides,
         eye_controls=rrb.EyeControls3D(position=(0.0, 0.0, 9.0), look_target=(0.0, 0.0, 0.0),
                                        eye_up=(0.0, 1.0, 0.0)))

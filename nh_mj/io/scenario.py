@@ -17,6 +17,7 @@ Poses: θ = 0 faces +y (the paper's convention).
 from __future__ import annotations
 
 import functools
+import math
 import typing
 from collections.abc import Iterable
 from pathlib import Path
@@ -135,6 +136,10 @@ class InitialState(SchemaModel):
     pose: Pose = Field(description="(x, y, θ) of O (m, m, rad); θ = 0 faces +y (the "
                        "paper's convention: θ_here = θ_REP103 − π/2)")
     velocity: Vec2 = Field((0.0, 0.0), description="(forward m/s, yaw rate rad/s)")
+    hitch: tuple[Annotated[float, Field(gt=-math.pi / 2, lt=math.pi / 2)], ...] = Field(
+        (), max_length=2, description="hitch angles φ_i = θ_(i−1) − θ_i (rad) of the "
+        "trailers robot.model tows, from the tractor back, each within ±π/2 (a trailer at "
+        "a right angle is jackknifed); empty: every trailer straight behind (0)")
 
 
 class Physics(SchemaModel):

@@ -7,7 +7,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -17,9 +17,12 @@ from nh_mj.core.pose_estimate import Odometry
 from nh_mj.core.realism import ELEMENTS, RealismElement, realism_record, realism_signals
 from nh_mj.core.robot_io import Sensing, stop_reasons
 from nh_mj.core.signals import true_error
+from nh_mj.core.trailer_plant import TrailerPlant
+from nh_mj.core.trailer_plant import initial_state as initial_train
+from nh_mj.core.trailer_plant import simulate as simulate_train
 from nh_mj.io.options_schema import to_dataclass
 from nh_mj.io.scenario import Scenario, load_scenario, scenario_path
-from nh_mj.run.resolve import Setup, resolve
+from nh_mj.run.resolve import Setup, initial_train_state, resolve
 from nh_mj.sim.disturbances import DISTURBANCES, Disturbance
 from nh_mj.sim.policy import ControllerPolicy
 from nh_mj.sim.task import (
@@ -79,7 +82,8 @@ def make_environment_and_policy(setup: Setup, on_step: Callable[[Any], None] | N
     its policy (``on_step`` receives every step's record)."""
     sc = setup.scenario
     task = TrackingTask(reference=setup.reference, initial_pose=sc.initial_state.pose,
-                        initial_velocity=sc.initial_state.velocity, sensors=sensors_of(sc),
+                        initial_velocity=sc.initial_state.velocity,
+                        initial_hitch=sc.initial_state.hitch, sensors=sensors_of(sc),
                         events=disturbances_of(sc), realism=realism_of(sc),
                         drive_constants=drive_constants_of(setup),
                         control_period=period_of(sc))
@@ -108,6 +112,28 @@ def realism_record_of(scenario: Scenario) -> type | None:
         return None
     signals = realism_signals(realism_of(scenario), pose_seen_of(scenario))
     return realism_record(signals) if signals else None
+
+
+class _Sent(NamedTuple):
+    V: tuple[float, float]  # what the law sends (V), the input of the train's plant
+
+
+class _TrainLaw:
+    """A law on the ideal plant of the robot towing trailers: it is given the train's
+    state q = (x0, y0, θ0, θ1, ..., θk) if it is a law of the train, the tractor's pose
+    otherwise; each record goes to ``on_step``, and what the law sends (V_applied, the
+    supply's clip included) to the plant."""
+
+    def __init__(self, controller: Any, on_step: Callable[[Any], None]) -> None:
+        self.controller, self.on_step = controller, on_step
+        self.size = 3 + controller.trailers
+
+    def step(self, t: float, q: np.ndarray, nu: np.ndarray, current: np.ndarray,
+             omega: np.ndarray) -> _Sent:
+        record = self.controller.step(t, tuple(q[:self.size].tolist()), tuple(nu.tolist()),
+                                      tuple(current.tolist()), tuple(omega.tolist()))
+        self.on_step(record)
+        return _Sent(record.V_applied)
 
 
 def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
@@ -139,8 +165,16 @@ def run_closed_loop(setup: Setup, on_step: Callable[[Any], None],
         state = np.array([*step.q, *step.I, *step.omega])[:, None]
         stops = stop_reasons(step.t, np.abs(e).max(axis=0), bound, V, state)
         if stops:
-            raise DivergenceError(stops[0][1])
+            why = setup.controller.problem
+            raise DivergenceError(stops[0][1] + (f": {why}" if why else ""))
 
+    if sc.plant == "ideal" and setup.trailers:
+        plant = TrailerPlant(setup.true_params, setup.trailers, supply=setup.supply)
+        q0 = initial_train_state(sc, len(setup.trailers))
+        simulate_train(plant, _TrainLaw(setup.controller, guarded),
+                       initial_train(q0, sc.initial_state.velocity), sc.duration,
+                       control_rate=sc.controller.rate)
+        return
     if sc.plant == "ideal":
         plant = IdealPlant(setup.true_params, supply=setup.supply)
         s0 = initial_state(sc.initial_state.pose, sc.initial_state.velocity)

@@ -154,7 +154,7 @@ def open_log(setup: Setup, source: str, out_dir: Path) -> RunLog:
         **run_metadata(),
     }
     realism = realism_record_of(sc)
-    return RunLog(out_dir / "run.mcap", codec(setup.kind, type(controller).Record),
+    return RunLog(out_dir / "run.mcap", codec(setup.kind, controller.Record),
                   metadata=metadata,
                   attachments=[("robot.xml", "application/xml", setup.mjcf.encode())],
                   realism=realism_codec(realism) if realism is not None else None)

@@ -17,6 +17,7 @@ from nh_mj.core.controllers.base import Controller, ControllerConfigError, Contr
 from nh_mj.core.feasibility import describe, excesses, reference_demand
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import Reference
+from nh_mj.core.trailer_dynamics import TrailerParams
 from nh_mj.io.assumption import checked_band
 from nh_mj.io.lmi_cache import cached_design
 from nh_mj.io.reference_specs import curve_of
@@ -33,7 +34,8 @@ class Setup:
     """Everything a run is made of, resolved from a Scenario.
 
     ``kind`` is the law that runs (the scenario's, or another for ``nh-mj compare``);
-    ``supply`` the driver's voltage limit (V) of the compiled model.
+    ``supply`` the driver's voltage limit (V) of the compiled model; ``trailers`` the
+    trailers it tows (true parameters, from the tractor back; empty for none).
     """
 
     scenario: Scenario
@@ -45,15 +47,17 @@ class Setup:
     reference: Reference
     controller: Controller
     supply: float
+    trailers: tuple[TrailerParams, ...] = ()
 
 
 def model_path_of(scenario: Scenario) -> Path:
-    """The MJCF scene of a scenario: a model folder name under models/, or a path."""
+    """The MJCF scene of a scenario: a model folder name under models/ (its scene.xml), a
+    file of one (``diffdrive_trailer/scene_trailer2.xml``), or a path."""
     name = scenario.robot.model
-    folder = MODELS_DIR / name
-    if folder.is_dir():
-        return folder / "scene.xml"
-    return Path(name)
+    shipped = MODELS_DIR / name
+    if shipped.is_dir():
+        return shipped / "scene.xml"
+    return shipped if shipped.is_file() else Path(name)
 
 
 def _known_models() -> str:
@@ -66,7 +70,8 @@ def render_settings_of(render: Render) -> RenderSettings:
                           shadows=render.shadows)
 
 
-def _compile(scenario: Scenario, file: str) -> tuple[mujoco.MjModel, str, PlantParams]:
+def _compile(scenario: Scenario, file: str
+             ) -> tuple[mujoco.MjModel, str, PlantParams, tuple[TrailerParams, ...]]:
     path = model_path_of(scenario)
     if not path.is_file():
         raise ScenarioError(file, "robot.model", f"no model folder {scenario.robot.model!r} "
@@ -90,11 +95,12 @@ def _compile(scenario: Scenario, file: str) -> tuple[mujoco.MjModel, str, PlantP
 
 
 @functools.lru_cache(maxsize=32)
-def _compiled(build: RobotBuild) -> tuple[mujoco.MjModel, str, PlantParams]:
+def _compiled(build: RobotBuild
+              ) -> tuple[mujoco.MjModel, str, PlantParams, tuple[TrailerParams, ...]]:
     """One compiled model per distinct physics, shared by every Setup that has it (a sweep
     of 1000 model mismatches compiles one; a run steps a copy of it, never this one)."""
     model, mjcf = build_model(build)
-    return model, mjcf, robot_model.plant_params(model)
+    return model, mjcf, robot_model.plant_params(model), robot_model.trailer_params(model)
 
 
 def _config_error(exc: ControllerConfigError, kind: str, file: str) -> ScenarioError:
@@ -104,9 +110,11 @@ def _config_error(exc: ControllerConfigError, kind: str, file: str) -> ScenarioE
 
 
 def build_controller(scenario: Scenario, kind: str, params: PlantParams, supply: float,
-                     file: str) -> tuple[Controller, Reference, Any]:
-    """Law ``kind`` with the scenario's options for its model ``params`` and ``supply``
-    (V), and the reference it tracks; ScenarioError (one line) if it cannot be built."""
+                     file: str, trailers: tuple[TrailerParams, ...] = ()
+                     ) -> tuple[Controller, Reference, Any]:
+    """Law ``kind`` with the scenario's options for its model ``params``, ``trailers``
+    and ``supply`` (V), and the reference it tracks; ScenarioError (one line) if it
+    cannot be built."""
     cls = controller_class(kind)
     options = scenario.controller.options_of(kind)
     curve = curve_of(scenario.reference)
@@ -115,7 +123,7 @@ def build_controller(scenario: Scenario, kind: str, params: PlantParams, supply:
     context = ControllerContext(plant=params, reference=reference,
                                 rate=scenario.controller.rate, supply=supply,
                                 current_limit=math.inf if limit is None else limit,
-                                design=cached_design)
+                                design=cached_design, trailers=trailers)
     try:
         return cls(context, options), reference, options
     except ControllerConfigError as exc:
@@ -131,7 +139,8 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
     the renderer can tell.
     """
     kind = scenario.controller.kind if kind is None else kind
-    model, mjcf, true_params = _compile(scenario, file)
+    model, mjcf, true_params, trailers = _compile(scenario, file)
+    _check_train(scenario, trailers, file)
     mismatch = scenario.controller.model_mismatch.model_dump()
     controller_params = true_params.scaled(**{k: v for k, v in mismatch.items() if v != 1.0})
     supply = float(np.min(model.actuator_ctrlrange[:, 1]))
@@ -141,7 +150,7 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
                                 f"supply, {supply:g} V (the motors' ctrlrange, which bounds "
                                 "what reaches them); set motors.supply to at least it")
     controller, reference, options = build_controller(scenario, kind, controller_params,
-                                                      supply, file)
+                                                      supply, file, trailers)
     try:
         controller.check_plant(options, true_params, scenario.controller.rate)
     except ControllerConfigError as exc:
@@ -152,9 +161,49 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
         except RenderSetupError as exc:
             key, _, problem = str(exc).partition(": ")
             raise ScenarioError(file, f"render.{key}", problem) from None
+    if controller.trailers:
+        _check_domain(scenario, controller, file)
     return Setup(scenario=scenario, kind=kind, model=model, mjcf=mjcf,
                  true_params=true_params, controller_params=controller_params,
-                 reference=reference, controller=controller, supply=supply)
+                 reference=reference, controller=controller, supply=supply,
+                 trailers=trailers)
+
+
+def _check_train(scenario: Scenario, trailers: tuple[TrailerParams, ...], file: str) -> None:
+    """ScenarioError for an initial hitch list that does not fit the model's trailers, or
+    what the ideal plant of a train does not model."""
+    hitch = scenario.initial_state.hitch
+    if hitch and len(hitch) != len(trailers):
+        raise ScenarioError(file, "initial_state.hitch", f"{len(hitch)} hitch angle(s) for a "
+                            f"robot towing {len(trailers)} trailer(s) ({scenario.robot.model}); "
+                            f"give {len(trailers)} or none")
+    if trailers and scenario.plant == "ideal" and not scenario.controller.perfect_state:
+        raise ScenarioError(file, "controller.perfect_state", "the ideal plant of a robot "
+                            "towing trailers measures the true state; use plant: mujoco for "
+                            "sensor noise")
+
+
+def _check_domain(scenario: Scenario, controller: Controller, file: str) -> None:
+    """ScenarioError if the initial state of the train is on or beyond the singular set of
+    its chained form (the law could not start)."""
+    train = controller.law.train
+    q0 = initial_train_state(scenario, controller.trailers)
+    try:
+        train.singular_margin(q0)
+    except ValueError as exc:
+        raise ScenarioError(file, "initial_state", f"{exc} (θ = 0 faces +y; turn the "
+                            "initial heading or the hitch angles towards +y)") from None
+
+
+def initial_train_state(scenario: Scenario, k: int) -> tuple[float, ...]:
+    """q0 = (x0, y0, θ0, θ1, ..., θk) of a scenario (m, m, rad): the tractor's pose, then
+    θ_i = θ_(i−1) − φ_i with φ the initial hitch angles (0 where none are given)."""
+    x, y, th = scenario.initial_state.pose
+    hitch = scenario.initial_state.hitch or (0.0,) * k
+    thetas = [th]
+    for phi in hitch:
+        thetas.append(thetas[-1] - phi)
+    return (x, y, *thetas)
 
 
 def reference_warning(scenario: Scenario, file: str = "scenario",
@@ -165,7 +214,7 @@ def reference_warning(scenario: Scenario, file: str = "scenario",
     when it can be driven. ``setup``: an already resolved one (else the model is
     compiled here; ScenarioError if it does not)."""
     if setup is None:
-        model, _, true_params = _compile(scenario, file)
+        model, _, true_params, _ = _compile(scenario, file)
         supply = float(np.min(model.actuator_ctrlrange[:, 1]))
     else:
         true_params, supply = setup.true_params, setup.supply

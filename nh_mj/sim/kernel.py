@@ -97,6 +97,20 @@ class RobotIO:
                             for g in robot_model.WHEEL_GEOMS]
         self.drop_body = mujoco.mj_name2id(m, _OBJ.mjOBJ_BODY, DROP_BODY)
         self.P, self.E = robot_model.wheel_radius(m), robot_model.half_axle(m)
+        # towed trailers: the hitch hinges (angle = θ_i − θ_(i−1) = −φ_i) and the wheels
+        self.trailers = robot_model.trailer_count(m)
+        hitches = [m.joint(robot_model.HITCH.format(i)).id
+                   for i in range(1, self.trailers + 1)]
+        self.hitch_qadr = [int(m.jnt_qposadr[j]) for j in hitches]
+        self.hitch_vadr = [int(m.jnt_dofadr[j]) for j in hitches]
+        self.trailer_wheel_vadr = [[int(m.jnt_dofadr[m.joint(w.format(i)).id])
+                                    for w in robot_model.TRAILER_WHEELS]
+                                   for i in range(1, self.trailers + 1)]
+        self.trailer_Et = [robot_model.trailer_half_track(m, i)
+                           for i in range(1, self.trailers + 1)]
+        self.trailer_P = [robot_model.trailer_wheel_radius(m, i)
+                          for i in range(1, self.trailers + 1)]
+        self.trailer_d = tuple(p.d for p in robot_model.trailer_params(m))
 
     def stack_columns(self, qpos0: int, qvel0: int, cur0: int) -> np.ndarray:
         """The STACK columns of a state row whose qpos, qvel and current field start at
@@ -135,15 +149,23 @@ class RobotIO:
         (n, nq) (a batch's, or one MjData's as (1, nq))."""
         return qpos[:, self.wheel_qadr].T
 
+    def trailer_headings(self, qpos: np.ndarray, theta0: np.ndarray) -> np.ndarray:
+        """The trailers' headings (k, n) (rad) of qpos rows (n, nq) and the tractor's
+        headings θ0 (n,): θ_i = θ_(i−1) + hitch_i, the hinge angles read as a hitch
+        encoder would (perfectly), added to the tractor's heading the law sees."""
+        return theta0 + np.cumsum(qpos[:, self.hitch_qadr].T, axis=0)
+
     def encoder_velocity(self, omega: np.ndarray) -> np.ndarray:
         """v = (v1, v2) (2, n) from motor-shaft speeds (2, n) by the no-slip kinematics."""
         w1, w2 = omega[0] / self.gear[0], omega[1] / self.gear[1]
         return np.array([self.P * (w1 + w2) / 2.0, self.P * (w1 - w2) / (2.0 * self.E)])
 
     def place(self, qpos: np.ndarray, qvel: np.ndarray, pose: Sequence[float],
-              velocity: Sequence[float]) -> None:
+              velocity: Sequence[float], hitch: Sequence[float] = ()) -> None:
         """Put O at q = (x, y, θ) on the floor, moving at v = (v1, v2) with rolling wheels,
-        in one robot's qpos and qvel (an MjData's, or a batch row)."""
+        in one robot's qpos and qvel (an MjData's, or a batch row); the trailers (if any)
+        at the hitch angles φ_i = θ_(i−1) − θ_i (rad; none given: 0), each following the
+        unit ahead without side slip (θ̇_i = v_(i−1) sin φ_i / d_i) on rolling wheels."""
         qa, va = self.qadr, self.vadr
         x, y, th = (float(c) for c in pose)
         v1, v2 = (float(c) for c in velocity)
@@ -153,6 +175,18 @@ class RobotIO:
         qvel[va + 3:va + 6] = (0.0, 0.0, v2)  # local frame; z is shared
         for adr, sign in zip(self.wheel_dofs, (1.0, -1.0), strict=True):
             qvel[adr] = (v1 + sign * self.E * v2) / self.P
+        if not self.trailers:
+            return
+        phis = tuple(float(p) for p in hitch) or (0.0,) * self.trailers
+        speed, rate = v1, v2  # of the unit ahead
+        for i, phi in enumerate(phis):
+            qpos[self.hitch_qadr[i]] = -phi
+            rate_i = speed * math.sin(phi) / self.trailer_d[i]
+            qvel[self.hitch_vadr[i]] = rate_i - rate
+            speed *= math.cos(phi)
+            rate = rate_i
+            for adr, sign in zip(self.trailer_wheel_vadr[i], (1.0, -1.0), strict=True):
+                qvel[adr] = (speed + sign * self.trailer_Et[i] * rate) / self.trailer_P[i]
 
 
 class ModelRows:

@@ -33,8 +33,11 @@ class ControllerPolicy:
     def evaluate(self, time_step: dm_env.TimeStep) -> Any:
         """The law's record of its step on the observation (``last`` becomes it)."""
         obs = time_step.observation
+        q = tuple(obs["pose"].tolist())
+        if self.controller.trailers:  # a law of the tractor-trailer: the trailers' headings
+            q += tuple(obs["trailers"].tolist())
         step = self.controller.step(
-            float(obs["time"][0]), tuple(obs["pose"].tolist()), tuple(obs["velocity"].tolist()),
+            float(obs["time"][0]), q, tuple(obs["velocity"].tolist()),
             tuple(obs["current"].tolist()), tuple(obs["motor_speed"].tolist()))
         self.last = step
         return step

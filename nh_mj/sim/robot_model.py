@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from nh_mj.core.params import MotorParams, PlantParams, RobotParams
+from nh_mj.core.trailer_dynamics import TrailerParams
 from nh_mj.sim import dcmotor
 
 # importing the simulator guarantees the plugin is registered, entry point or not
@@ -37,6 +38,11 @@ CHASSIS = "chassis"
 WHEELS = ("wheel1", "wheel2")  # body names, and the names of their hinge joints
 WHEEL_GEOMS = ("wheel1_collision", "wheel2_collision")
 MOTORS = ("motor1", "motor2")  # actuator names; motor i drives wheel i
+# towed trailers (models/diffdrive_trailer): body trailer{i} hitched by the hinge hitch{i}
+# at the axle midpoint of the unit ahead, wheels trailer{i}_wheel_{right,left}
+TRAILER = "trailer{}"
+HITCH = "hitch{}"
+TRAILER_WHEELS = ("trailer{}_wheel_right", "trailer{}_wheel_left")  # at local x = +Et, −Et
 
 # tolerance on the model's geometry conventions (m, or relative for inertias)
 _GEOMETRY_TOL = 1e-9
@@ -176,13 +182,17 @@ def _reference_pose(model: mujoco.MjModel) -> tuple[mujoco.MjData, int]:
 
 
 def com_offset(model: mujoco.MjModel) -> np.ndarray:
-    """Centre of mass of the whole robot relative to O, in the chassis frame (m).
+    """Centre of mass of the robot (the tractor, without any trailer) relative to O, in
+    the chassis frame (m).
 
     Zero for the shipped model. The paper's reduced model has no Coriolis terms, which holds
     only when this is zero: a nonzero offset (e.g. an off-centre payload) is a model error.
     """
     data, chassis = _reference_pose(model)
-    return data.subtree_com[chassis] - data.xpos[chassis]
+    bodies = tractor_bodies(model)
+    mass = model.body_mass[bodies]
+    com = (mass[:, None] * data.xipos[bodies]).sum(axis=0) / mass.sum()
+    return com - data.xpos[chassis]
 
 
 def robot_params(model: mujoco.MjModel) -> RobotParams:
@@ -191,11 +201,12 @@ def robot_params(model: mujoco.MjModel) -> RobotParams:
     m = total mass + 2 Jw/P², I0 = total yaw inertia about O + 2 Jw E²/P², with Jw from
     :func:`wheel_spin_inertia` (both wheels must have the same Jw). Computed at the
     reference pose (chassis level); see :func:`com_offset` for the one assumption of the
-    paper's model these numbers cannot carry.
+    paper's model these numbers cannot carry. The robot is the tractor alone: towed
+    trailers are :func:`trailer_params`.
     """
     data, chassis = _reference_pose(model)
-    bodies = [b for b in range(model.nbody) if _in_subtree(model, b, chassis)]
-    mass = float(model.body_subtreemass[chassis])
+    bodies = tractor_bodies(model)
+    mass = float(model.body_mass[bodies].sum())
     yaw = sum(_world_inertia(model, data, b)[2, 2]
               + model.body_mass[b] * float(np.sum((data.xipos[b, :2] - data.xpos[chassis, :2])**2))
               for b in bodies)
@@ -214,6 +225,64 @@ def _in_subtree(model: mujoco.MjModel, body: int, root: int) -> bool:
             return True
         body = model.body_parentid[body]
     return False
+
+
+def trailer_count(model: mujoco.MjModel) -> int:
+    """The number k of trailers the robot tows (bodies trailer1..trailerk), 0 for none."""
+    k = 0
+    while mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TRAILER.format(k + 1)) >= 0:
+        k += 1
+    return k
+
+
+def tractor_bodies(model: mujoco.MjModel) -> list[int]:
+    """The bodies of the robot itself: the chassis subtree without the trailers'."""
+    chassis = _id(model, mujoco.mjtObj.mjOBJ_BODY, CHASSIS)
+    towed = (_id(model, mujoco.mjtObj.mjOBJ_BODY, TRAILER.format(1))
+             if trailer_count(model) else -1)
+    return [b for b in range(model.nbody) if _in_subtree(model, b, chassis)
+            and not (towed > 0 and _in_subtree(model, b, towed))]
+
+
+def trailer_half_track(model: mujoco.MjModel, i: int) -> float:
+    """Half the wheel track Et (m) of trailer i (1..k): its right wheel's local x."""
+    right = _id(model, mujoco.mjtObj.mjOBJ_BODY, TRAILER_WHEELS[0].format(i))
+    return float(model.body_pos[right][0])
+
+
+def trailer_wheel_radius(model: mujoco.MjModel, i: int) -> float:
+    """The wheel radius (m) of trailer i (1..k): its right wheel's contact ellipsoid."""
+    return float(model.geom(f"{TRAILER_WHEELS[0].format(i)}_collision").size[1])
+
+
+def trailer_params(model: mujoco.MjModel) -> tuple[TrailerParams, ...]:
+    """The reduced model's parameters of trailers 1..k (empty for none): m_t = the
+    trailer's mass + 2 Jw/P², J_t = its yaw inertia about its axle midpoint + 2 Jw Et²/P²
+    (the wheel spin inertia Jw folded in as the robot's is in :func:`robot_params`), d its
+    axle midpoint's distance behind the hitch. Read at the reference pose (hitches 0, every
+    body level). The trailer's own body (frame and deck) must have its centre of mass at
+    the axle midpoint, the reduced model's assumption (ValueError otherwise)."""
+    data, _ = _reference_pose(model)
+    out = []
+    for i in range(1, trailer_count(model) + 1):
+        body = _id(model, mujoco.mjtObj.mjOBJ_BODY, TRAILER.format(i))
+        wheels = [_id(model, mujoco.mjtObj.mjOBJ_BODY, w.format(i)) for w in TRAILER_WHEELS]
+        axle = 0.5 * (data.xpos[wheels[0]] + data.xpos[wheels[1]])
+        if np.max(np.abs(data.xipos[body] - axle)) > _GEOMETRY_TOL:
+            raise ValueError(f"trailer{i}'s centre of mass is not at its axle midpoint")
+        parts = [body, *wheels]
+        mass = float(model.body_mass[parts].sum())
+        yaw = sum(_world_inertia(model, data, b)[2, 2]
+                  + model.body_mass[b] * float(np.sum((data.xipos[b, :2] - axle[:2]) ** 2))
+                  for b in parts)
+        P, Et = trailer_wheel_radius(model, i), trailer_half_track(model, i)
+        spin = float(model.body_inertia[wheels[0]][0])  # principal = body axes; hinge −x
+        spin += float(model.dof_armature[model.jnt_dofadr[model.body_jntadr[wheels[0]]]])
+        hitch = _id(model, mujoco.mjtObj.mjOBJ_JOINT, HITCH.format(i))
+        d = float(np.linalg.norm(data.xanchor[hitch] - axle))
+        out.append(TrailerParams(m_t=mass + 2 * spin / P**2,
+                                 J_t=float(yaw) + 2 * spin * Et**2 / P**2, d=d))
+    return tuple(out)
 
 
 def plant_params(model: mujoco.MjModel) -> PlantParams:

@@ -103,9 +103,11 @@ class DiffDrivePhysics(dm_mujoco.Physics):
         (i, j), ctrl = self.io.ctrl_adr, self.data.ptr.ctrl
         ctrl[i], ctrl[j] = self.drive.applied_one(V)
 
-    def set_pose(self, q: Sequence[float], v: Sequence[float]) -> None:
-        """Place O at q = (x, y, θ) on the floor, moving at v = (v1, v2) with rolling wheels."""
-        self.io.place(self.data.qpos, self.data.qvel, q, v)
+    def set_pose(self, q: Sequence[float], v: Sequence[float],
+                 hitch: Sequence[float] = ()) -> None:
+        """Place O at q = (x, y, θ) on the floor, moving at v = (v1, v2) with rolling wheels,
+        the trailers (if any) at the hitch angles φ_i = θ_(i−1) − θ_i (rad)."""
+        self.io.place(self.data.qpos, self.data.qvel, q, v, hitch)
 
 
 @dataclass
@@ -119,6 +121,8 @@ class TrackingTask(base.Task):
     reference: Reference
     initial_pose: tuple[float, float, float]
     initial_velocity: tuple[float, float] = (0.0, 0.0)
+    initial_hitch: tuple[float, ...] = ()
+    """Hitch angles φ_i = θ_(i−1) − θ_i (rad) of the trailers at the start (none: 0)."""
     sensors: Sensors = field(default_factory=Sensors)
     events: tuple[Disturbance, ...] = ()
     realism: tuple[RealismElement, ...] = ()
@@ -141,7 +145,7 @@ class TrackingTask(base.Task):
         physics.legacy_step = False  # mj_step, as the batch, whatever made the Environment
         self._events.restore_all(physics.rows)  # a previous episode's disturbances are gone
         self._events.reset()
-        physics.set_pose(self.initial_pose, self.initial_velocity)
+        physics.set_pose(self.initial_pose, self.initial_velocity, self.initial_hitch)
         self._sensing = Sensing([self.sensors], physics.io.encoder_velocity)
         sense, drive = sense_elements(self.realism), drive_elements(self.realism)
         self._chain = SenseChain([sense], physics.io.gear_col, np.array([self.control_period]),
@@ -207,8 +211,12 @@ class TrackingTask(base.Task):
                                                      truth=truth[0])
         self._seen = truth[0][:3], qv[:3]
         # a dict (ordered, as dm_control's OrderedDict, at a fifth of its cost)
-        return dict(time=np.array([physics.data.time]), pose=qv[:3, 0],
-                    velocity=qv[3:, 0], current=current[:, 0], motor_speed=omega[:, 0])
+        obs = dict(time=np.array([physics.data.time]), pose=qv[:3, 0],
+                   velocity=qv[3:, 0], current=current[:, 0], motor_speed=omega[:, 0])
+        if physics.io.trailers:  # their headings: the hitch encoders on the seen heading
+            obs["trailers"] = physics.io.trailer_headings(physics.data.ptr.qpos[None],
+                                                          qv[2])[:, 0]
+        return obs
 
     def get_reward(self, physics: DiffDrivePhysics) -> float:
         """exp(−|p − pd|²/σ²), σ = 0.1 m: 1 on the reference, → 0 far from it."""

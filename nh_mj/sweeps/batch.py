@@ -100,7 +100,8 @@ class RobotSpec:
     max |e_i| (m or rad) before the robot is stopped, as ``expect.abort_error``. events:
     its disturbances. realism: its drive train's and sensing chain's elements
     (:mod:`nh_mj.core.realism`); current_limit: the driver's (A), which a ``driver``
-    element enforces.
+    element enforces. hitch: the trailers' hitch angles φ_i = θ_(i−1) − θ_i (rad) at
+    t = 0 (none: 0), for a model towing trailers.
     """
 
     controller: Any
@@ -118,6 +119,7 @@ class RobotSpec:
     events: tuple[Disturbance, ...] = ()
     realism: tuple[RealismElement, ...] = ()
     current_limit: float = math.inf
+    hitch: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -238,6 +240,10 @@ class _Block:
         self.t_prev: float | None = None  # time of the previous control step
         self.alive = np.ones(len(specs), bool)
         self.laws = [] if form else [_scalar_law(s.controller) for s in specs]
+        # trailer headings each scalar law reads after the pose (none: all zero → falsy)
+        self.trailers = ([] if form or not any(s.controller.trailers for s in specs)
+                         else [s.controller.trailers for s in specs])
+        self.problems: list[str | None] = [None] * len(specs)  # each scalar law's latest
         self.law = form([s.controller for s in specs]) if form else None
         if self.law is not None:
             self.law.reset()
@@ -266,6 +272,13 @@ class _Block:
         self.sel = slice(None) if everyone else keep  # the alive ones among the block's
         self.abort, self.last_step = self.abort_all[self.sel], self.last_step_all[self.sel]
         self.uniform_end = bool(np.all(self.last_step == self.final_j))
+
+    def why(self, i: int, reason: str) -> str:
+        """The stop ``reason`` of the alive robot i, with its scalar law's
+        :attr:`~nh_mj.core.controllers.base.Controller.problem` at this step (as the
+        runner's)."""
+        problem = None if self.vectorised else self.problems[self.local[i]]
+        return reason + (f": {problem}" if problem else "")
 
     @property
     def done(self) -> bool:
@@ -437,7 +450,7 @@ class BatchRun:
         self.read_columns = io.stack_columns(offset(self.qpos), offset(self.qvel),
                                              offset(self.cur))
         for i, s in enumerate(self.specs):
-            io.place(self.qpos[i], self.qvel[i], s.pose, s.velocity)
+            io.place(self.qpos[i], self.qvel[i], s.pose, s.velocity, s.hitch)
         self.model_rows = self._model_rows() if self.events.any else None
         self.warnings = self.batch.warning[:, :, 1].copy()
 
@@ -543,10 +556,16 @@ class BatchRun:
             V, sent = np.empty((2, len(sims))), np.empty((2, len(sims)))
             e = np.empty((3, len(sims)))
             cur_l, om_l, qv_l = current.T.tolist(), omega.T.tolist(), qv.T.tolist()
+            # the trailers' headings, for the laws of a robot towing them (as the task's)
+            towed = (self.io.trailer_headings(self.qpos[rows], qv[2]).T.tolist()
+                     if block.trailers else None)
             for i, li in enumerate(block.local):
                 x, y, th, v1, v2 = qv_l[i]
+                pose = (x, y, th, *towed[i][:block.trailers[li]]) if towed else (x, y, th)
                 V[:, i], sent[:, i], e[:, i] = block.laws[li](
-                    t, (x, y, th), (v1, v2), tuple(cur_l[i]), tuple(om_l[i]))
+                    t, pose, (v1, v2), tuple(cur_l[i]), tuple(om_l[i]))
+                # read now: robots of one resolved scenario share one (stateless) law
+                block.problems[li] = block.specs[li].controller.problem
         if block.pose_seen:  # as the single run's record: the true pose and its error
             e = true_error(e, truth[0][:3], qv[:3])
             self.metrics.update_seen(rows, truth[0][:3], qv[:3])
@@ -565,7 +584,7 @@ class BatchRun:
             if t >= ts and np.isnan(self.samples[sims[0], p, 0]):
                 self.samples[rows, p] = self._record(block.last[1], slice(None))
         # stops after this record, as the runner's: its error, its voltages, its end
-        stops = [(int(sims[i]), reason, "diverged") for i, reason in
+        stops = [(int(sims[i]), block.why(i, reason), "diverged") for i, reason in
                  stop_reasons(t, worst, block.abort, (V, sent), S)]
         if block.uniform_end:  # one int comparison: np.any of a bool costs µs every step
             ended = sims if block.j == block.final_j else sims[:0]

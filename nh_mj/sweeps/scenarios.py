@@ -126,7 +126,7 @@ def robots_from_scenarios(scenarios: Sequence[Any], files: Sequence[str] | None 
             sensors=_sensors(sc),
             abort_error=sc.expect.abort_error, events=disturbances_of(sc),
             realism=realism_of(sc), current_limit=math.inf if sc.motors.current_limit is None
-            else sc.motors.current_limit))
+            else sc.motors.current_limit, hitch=tuple(sc.initial_state.hitch)))
     return model, robots
 
 

@@ -47,6 +47,7 @@ def _register_shipped() -> None:
     from nh_mj.core.controllers.fu2018_adaptive import FuAdaptiveController
     from nh_mj.core.controllers.fu2018_bounded import FuBoundedController
     from nh_mj.core.controllers.fu2018_torque import FuTorqueController
+    from nh_mj.core.controllers.fu2018_trailer import FuTrailerController
     from nh_mj.core.controllers.jiang_nijmeijer import JiangNijmeijerController
     from nh_mj.core.controllers.kanayama import KanayamaController
 
@@ -56,6 +57,7 @@ def _register_shipped() -> None:
         register(cls)
     register(FuBoundedController)
     register(FuAdaptiveController)
+    register(FuTrailerController)
 
 
 _register_shipped()

@@ -39,6 +39,7 @@ from nh_mj.core.lmi import LMIDesign, LMIOptions, design_gain
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import Curve, HeadingBand, Reference
 from nh_mj.core.signals import Signal, clip, record_type, tracking_error
+from nh_mj.core.trailer_dynamics import TrailerParams
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -118,6 +119,9 @@ class ControllerContext:
             nothing of it ignore it.
         design: the LMI design function, (n, D, T, LMIOptions) → LMIDesign (the io layer
             passes its disk-cached one).
+        trailers: the law's model of the trailers the robot tows, from the tractor back
+            (mass, yaw inertia, hitch-to-axle length); empty for the robot alone. Laws of
+            the robot ignore it.
     """
 
     plant: PlantParams
@@ -126,6 +130,7 @@ class ControllerContext:
     supply: float = math.inf
     current_limit: float = math.inf
     design: Callable[[int, float, float, LMIOptions], LMIDesign] = design_gain
+    trailers: tuple[TrailerParams, ...] = ()
 
 
 class Controller(ABC):
@@ -149,6 +154,12 @@ class Controller(ABC):
     diagnostics: ClassVar[tuple[Signal, ...]] = ()
     stateful: ClassVar[bool] = False
     Record: ClassVar[type]
+    problem: str | None = None
+    """Why the law's latest voltages are not finite (a state outside its domain), or None:
+    the runners add it to the reason the run stopped."""
+    trailers: int = 0
+    """How many trailer headings (rad) the law reads after the pose: q = (x, y, θ) for the
+    robot's laws, (x0, y0, θ0, θ1, ..., θk) for a law of the towing tractor."""
     batch_form: ClassVar[type | None] = None
     """The law's vectorised form over N robots (:class:`BatchLaw`), used by sweeps; None:
     a sweep runs the scalar law robot by robot. Not inherited (:meth:`vectorised_form`)."""

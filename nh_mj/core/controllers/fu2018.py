@@ -16,7 +16,6 @@ to machine precision and Im/h is İ*, with no cancellation error (h = 1e-20).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from nh_mj.core.controllers.base import ControllerConfigError, ControllerContext
@@ -26,6 +25,7 @@ from nh_mj.core.controllers.fu_levels import (
     FuLevelsOptions,
     heading_wrap,
 )
+from nh_mj.core.current_loop import current_loop_bound
 from nh_mj.core.fu2018_batch import FuBatch
 from nh_mj.core.lmi import LMIDesign
 from nh_mj.core.options import option
@@ -43,12 +43,6 @@ class FuOptions(FuLevelsOptions):
         200.0, "Λ = this · L (rad/s), a current-loop bandwidth; sampled at the control "
         "rate fs it must stay below 2R / (1 − e^(−R/(L fs))) / L (docs/theory.md §6)",
         ge=0.0)
-
-
-def current_loop_bound(L: float, R: float, rate: float) -> float:
-    """The largest stable Λ (Ω) of the current loop sampled at ``rate`` (Hz) with a
-    zero-order hold: 2R / (1 − e^(−R Ts/L)) (docs/theory.md §6)."""
-    return 2.0 * R / -math.expm1(-R / (L * rate))
 
 
 class FuController(FuLevels):

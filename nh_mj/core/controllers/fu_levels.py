@@ -19,41 +19,15 @@ import cmath
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Literal
 
 from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
-from nh_mj.core.lmi import LMIDesign, LMIInfeasibleError, LMIOptions, LMISolverError
+from nh_mj.core.lmi import LMIDesign, LMIInfeasibleError, LMISolverError
+from nh_mj.core.lmi_settings import LMISettings
 from nh_mj.core.options import check_bounds, option
 from nh_mj.core.reference import Curve, HeadingBand, Reference, assumption_band
 from nh_mj.core.signals import Signal
 
 _TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class LMISettings:
-    """Options of the gain design (23) and of the band of Assumption 1 it is made for."""
-
-    alpha: float | Literal["auto"] = option(
-        "auto", "decay-rate margin α ≥ 0 of the LMI (1/s), or auto: the largest feasible α "
-        "for the band, found by bisection, halved and capped at 0.5 (docs/theory.md §4)")
-    eps: float = option(1e-6, "strictness margin of the LMI", gt=0.0)
-    solver: str = option("CLARABEL", "cvxpy SDP solver")
-    D: float | None = option(None, "centre D of Assumption 1 (rad/s); default: the "
-                             "heading-rate band's centre")
-    T: float | None = option(None, "half-width T of Assumption 1 (rad/s); default: "
-                             "chosen from the band (docs/theory.md §3)", gt=0.0)
-
-    def __post_init__(self) -> None:
-        check_bounds(self)
-        if self.alpha != "auto" and not (isinstance(self.alpha, int | float)
-                                         and self.alpha >= 0.0):
-            raise ValueError(f"alpha: must be a number >= 0 or auto, got {self.alpha!r}")
-
-    @property
-    def lmi_options(self) -> LMIOptions:
-        alpha = None if self.alpha == "auto" else float(self.alpha)
-        return LMIOptions(alpha=alpha, eps=self.eps, solver=self.solver)
 
 
 @dataclass(frozen=True)
