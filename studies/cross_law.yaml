@@ -1,11 +1,12 @@
-# Every registered law where the paper does not go: all initial headings at 48 V and at
+# Every law of the robot where the paper does not go: all initial headings at 48 V and at
 # 24 V, the 7 m off-centre start, the controller's Ka off by ±20 %. Favourable and
 # unfavourable results side by side; docs/studies.md describes the format.
 #   nh-mj study studies/cross_law.yaml --out docs/studies/cross_law   # about 10 min
 #   nh-mj study studies/cross_law.yaml --short                        # CI, about 20 s of CPU
-description: "Every law across the initial heading, the supply, a far start and a Ka error"
+description: "Every law of the robot across the initial heading, the supply, a far start and a Ka error"
 prose: >-
-  Each registered law runs the paper's circle (scenarios/fu2018_circle.yaml) from the
+  Each of the robot's six laws (fu2018_trailer, the law of the robot towing a trailer,
+  has its own study, docs/studies/trailer) runs the paper's circle (scenarios/fu2018_circle.yaml) from the
   paper's start position over the initial heading θ0 (θ = 0 faces +y) at the default
   supply and at half of it (heading_48v, heading_24v); from the far, off-centre start of
   scenarios/large_initial_error.yaml, with its current limit (far_start); and from the
@@ -26,20 +27,20 @@ runs:
       axes:
         - {key: "initial_state.pose[2]", linspace: [-3.141592653589793, 3.141592653589793, 9]}
       chunk: 64
-    laws: all
+    laws: &robot_laws [fu2018, fu2018_adaptive, fu2018_bounded, fu2018_torque, jiang_nijmeijer, kanayama]
     set: {motors.supply: 48.0}
     short: &short_heading
       axes: [{key: "initial_state.pose[2]", values: [0.0, 1.5707963267948966]}]
   - id: heading_24v
     description: the paper's circle over the initial heading θ0, 24 V supply
     sweep: *heading
-    laws: all
+    laws: *robot_laws
     set: {motors.supply: 24.0}
     short: *short_heading
   - id: far_start
     description: the 7 m, π/2 off-centre start of large_initial_error, 48 V, 10 A
     compare: large_initial_error
-    laws: all
+    laws: *robot_laws
     set: {render.enabled: false}
     short: {laws: [fu2018_bounded]}
   - id: ka_mismatch
@@ -48,7 +49,7 @@ runs:
       base: fu2018_circle
       set: {duration: 12.0, render.enabled: false, expect.max_voltage: null}
       axes: [{key: controller.model_mismatch.Ka, values: [0.8, 1.2]}]
-    laws: all
+    laws: *robot_laws
 claims:
   # over the initial heading, 48 V: the paper's scenario bound, 3 mm after 8 s
   - {id: h48_fu2018, text: "the paper's law converges from every initial heading at 48 V",

@@ -39,22 +39,21 @@ runs:
     description: "MuJoCo: fu2018_trailer from initial hitch angles over ±1.4 rad"
     sweep: ../sweeps/trailer_roa.yaml
     laws: [fu2018_trailer]
+    labels: {"initial_state.hitch[0]": "φ1(0) (rad)"}
     short:
       axes: [{key: "initial_state.hitch[0]", values: [-1.4, 1.4]}]
-  - id: ideal_500
-    description: "The ideal plant, one trailer: the same reference, the law at 500 Hz"
+  - id: ideal_sine
+    description: "The ideal plant, one trailer: the same reference at two control rates"
     compare: trailer_sine
     laws: [fu2018_trailer]
-    set: {plant: ideal, render.enabled: false, controller.rate: 500.0}
+    set: {plant: ideal, render.enabled: false, duration: 20.0,
+          expect.max_error: [{after: 16.0, max: 2.5e-4}]}
+    axes: [{key: controller.rate, values: [500.0, 1000.0]}]
+    labels: {controller.rate: "control rate (Hz)"}
     prose: >-
-      Without the contacts' creep what is left is the zero-order hold: the voltages at
-      the reference vary, and holding them over a control period leaves an error that
-      shrinks with the period.
-  - id: ideal_1000
-    description: "The ideal plant, one trailer: the same reference, the law at 1 kHz"
-    compare: trailer_sine
-    laws: [fu2018_trailer]
-    set: {plant: ideal, render.enabled: false, controller.rate: 1000.0}
+      Without the contacts' creep what is left once the start is forgotten (here judged
+      after 16 s of 20) is the zero-order hold's: the voltages at the reference vary, and
+      holding each over a control period leaves a residual error.
   - id: ideal_line
     description: "The ideal plant, two trailers (n = 5): the chained straight line at 1 m/s"
     compare: trailer2_line_ideal
@@ -69,22 +68,46 @@ claims:
     criterion: {metric: max_e, runs: [with_trailer], laws: [fu2018_trailer], op: "<=",
                 threshold: 2.5e-4}
     prose: >-
-      The bound is the contact-creep floor of the scenario's comment (8.7e-5 m predicted
-      from the paper's scenario, tests/test_trailer_run.py) with room; the worst error is
-      {claims.train_tracks.value:.3g}.
-  - id: unaware_within_bound
-    text: "the robot's laws, unaware of the trailer, track the path within the same bound"
+      The bound is the scenario's: the contact-creep floor it predicts from the paper's
+      scenario (tests/test_trailer_run.py checks the prediction against the run) with
+      room. The worst error is {claims.train_tracks.value:.3g}.
+  - id: unaware_worse
+    text: "the robot's laws, unaware of the trailer, are at least 10 times further from the path"
     source: ours
     criterion: {metric: max_e, runs: [with_trailer], laws: [kanayama, jiang_nijmeijer],
-                op: "<=", threshold: 2.5e-4}
+                op: ">=", threshold: 10.0, against: fu2018_trailer}
     prose: >-
-      Their worst error is {claims.unaware_within_bound.value:.3g}, against
-      {claims.train_tracks.value:.3g} for fu2018_trailer on the same path.
-  - id: robot_alone_within_bound
-    text: "without the trailer, the robot's laws track the same tractor path within the bound"
+      The smallest ratio of their max |e| to fu2018_trailer's is
+      {claims.unaware_worse.value:.3g}. The claims below say how much of that is the
+      trailer.
+  - id: kanayama_with
+    text: "kanayama, towing the trailer unaware of it, tracks the path within the bound"
     source: ours
-    criterion: {metric: max_e, runs: [without_trailer], laws: [kanayama, jiang_nijmeijer],
-                op: "<=", threshold: 2.5e-4}
+    criterion: {metric: max_e, runs: [with_trailer], laws: [kanayama], op: "<=",
+                threshold: 2.5e-4}
+  - id: kanayama_without
+    text: "kanayama, on the robot without the trailer, tracks the same path within the bound"
+    source: ours
+    criterion: {metric: max_e, runs: [without_trailer], laws: [kanayama], op: "<=",
+                threshold: 2.5e-4}
+    prose: >-
+      {claims.kanayama_with.value:.3g} with the trailer, {claims.kanayama_without.value:.3g}
+      without: the trailer costs kanayama little. Its error is its own: a kinematic law
+      through a PI wheel-speed loop on a path whose curvature keeps changing, where the
+      actuator-level law feeds the reference's accelerations forward.
+  - id: jiang_with
+    text: "jiang_nijmeijer, towing the trailer unaware of it, tracks the path within the bound"
+    source: ours
+    criterion: {metric: max_e, runs: [with_trailer], laws: [jiang_nijmeijer], op: "<=",
+                threshold: 2.5e-4}
+  - id: jiang_without
+    text: "jiang_nijmeijer, on the robot without the trailer, tracks the same path within the bound"
+    source: ours
+    criterion: {metric: max_e, runs: [without_trailer], laws: [jiang_nijmeijer], op: "<=",
+                threshold: 2.5e-4}
+    prose: >-
+      {claims.jiang_with.value:.3g} with the trailer, {claims.jiang_without.value:.3g}
+      without: with its default gains it stays far from this path, trailer or not.
   - id: hitch_region
     text: "fu2018_trailer converges from every initial hitch angle within ±1.4 rad"
     source: ours
@@ -92,19 +115,32 @@ claims:
                 threshold: 2.5e-4}
     prose: >-
       {claims.hitch_region.passed} of {claims.hitch_region.count} starts converge; the
-      worst error is {claims.hitch_region.value:.3g}.
-  - id: hold_500
-    text: "on the ideal plant at 500 Hz the hold's error is below MuJoCo's bound"
+      worst error of those that do is {claims.hitch_region.value:.3g}. A start that does
+      not jackknifes: the train leaves the chained form's domain (a hitch at π/2) and the
+      run stops there, with the reason in its row.
+  - id: hitch_supply
+    text: "from every initial hitch angle within ±1.4 rad, fu2018_trailer asks no more than the 48 V supply"
     source: ours
-    criterion: {metric: max_e, runs: [ideal_500], op: "<=", threshold: 2.5e-4}
-  - id: hold_1000
-    text: "on the ideal plant at 1 kHz the hold's error is below MuJoCo's bound"
-    source: ours
-    criterion: {metric: max_e, runs: [ideal_1000], op: "<=", threshold: 2.5e-4}
+    criterion: {metric: peak_V_asked, runs: [hitch_roa], laws: [fu2018_trailer], op: "<=",
+                threshold: 48.0}
     prose: >-
-      {claims.hold_500.value:.3g} at 500 Hz, {claims.hold_1000.value:.3g} at 1 kHz: the
-      hold's error, not the creep, would be the floor only at a control rate far below
-      these.
+      The law knows no supply: from a strongly bent start it asks kilovolts, which the
+      supply clips; the rows that did not pass are those starts, and the runs that still
+      converged did so with the voltage clipped.
+  - id: hold_500
+    text: "on the ideal plant at 500 Hz the error left is below MuJoCo's bound"
+    source: ours
+    criterion: {metric: max_e, runs: [ideal_sine], where: {controller.rate: 500.0},
+                op: "<=", threshold: 2.5e-4}
+  - id: hold_1000
+    text: "on the ideal plant at 1 kHz the error left is below MuJoCo's bound"
+    source: ours
+    criterion: {metric: max_e, runs: [ideal_sine], where: {controller.rate: 1000.0},
+                op: "<=", threshold: 2.5e-4}
+    prose: >-
+      {claims.hold_500.value:.3g} at 500 Hz, {claims.hold_1000.value:.3g} at 1 kHz, against
+      {claims.train_tracks.value:.3g} on MuJoCo: on this reference the contacts' creep, not
+      the sampled law, sets the floor.
   - id: line_n5
     text: "with two trailers (n = 5) the error on the ideal plant falls below 1e-8"
     source: {paper: "Remarks 5–6 (asymptotic tracking), for n = 5"}

@@ -15,7 +15,7 @@ LAWS = sorted(REGISTRY.items())
 def test_every_shipped_law_declares_a_vectorised_form():
     shipped = {k: cls for k, cls in LAWS if cls.__module__.startswith("nh_mj.")}
     assert set(shipped) == {"fu2018", "fu2018_adaptive", "fu2018_bounded", "fu2018_torque",
-                            "jiang_nijmeijer", "kanayama"}
+                            "fu2018_trailer", "jiang_nijmeijer", "kanayama"}
     assert all(cls.vectorised_form() is not None for cls in shipped.values())
 
 

@@ -3,6 +3,9 @@ of the paper's scenario is close to the ideal model's; runs are deterministic.""
 
 from __future__ import annotations
 
+import functools
+import json
+
 import numpy as np
 import pytest
 import yaml
@@ -21,11 +24,18 @@ def _run(scenario):
     return steps
 
 
+@functools.cache
+def _shipped(name: str) -> tuple:
+    """A shipped scenario and its run, once per process (tests of one module run in one
+    worker: the bounds and the floor below share the run)."""
+    scenario, _ = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+    return scenario, _run(scenario)
+
+
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_shipped_scenario_meets_its_expect_bounds(name, record_property):
-    scenario, _ = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+    scenario, steps = _shipped(name)
     assert scenario.expect.max_error, f"{name} states no error bound"
-    steps = _run(scenario)
     assert steps[-1].t == pytest.approx(scenario.duration)
     for check in checks_of(scenario, steps):
         record_property(check.name, check.value)
@@ -96,3 +106,25 @@ def test_episodes_of_one_environment_are_identical():
         records.append(steps)
     assert records[0] == records[1]
     assert env.physics.model.body_mass[env.physics.model.name2id("payload_drop", "body")] == 3.0
+
+
+def test_trailer_floor_is_the_contact_creep():
+    """trailer_sine's error after 10 s is the wheel contacts' sideways creep c v θ̇
+    (c = 0.99 ms, models/diffdrive/README.md) at the reference's peak speed and tractor
+    yaw rate, scaled by the paper's scenario (2 m/s · 1 rad/s · c leaving 1.2e-3 m,
+    asserted above): within ±25 % (the two references differ in how long the creep lasts
+    at its peak). The published number (docs/studies/trailer, the same run) reproduces:
+    on another CPU numpy's kernels differ by ulps in the law's sin, cos and complex
+    arithmetic, which the contracting loop keeps far below 1e-6 of the error."""
+    scenario, steps = _shipped("trailer_sine")
+    floor = max(max(abs(c) for c in s.e) for s in steps if s.t >= 10.0)
+    ref = resolve(scenario).reference.curve
+    t = np.linspace(0.0, ref.period, 2001)
+    speed = max(ref.sample(x).vd[0] for x in t[::40])
+    creep = 0.99e-3 * speed * np.abs(ref.heading_rate(t)).max()
+    assert floor == pytest.approx(creep * 1.2e-3 / (0.99e-3 * 2.0 * 1.0), rel=0.25)
+    doc = json.loads((SCENARIO_DIR.parent / "docs" / "studies" / "trailer" / "study.json")
+                     .read_text())
+    run = next(r for r in doc["runs"] if r["id"] == "with_trailer")
+    published = next(r for r in run["rows"] if r["law"] == "fu2018_trailer")["metrics"]
+    assert floor == pytest.approx(published["max_e"], rel=1e-6)

@@ -64,7 +64,7 @@ BAD = {
     "fraction out of range": (_study(**{"claims/0/verdict": "fraction >= 1.5"}),
                               "claims[0].verdict: must be all, any, none"),
     "two engines": (_study(**{"runs/0/sweep": HEADING_SWEEP}),
-                    "runs[0]: give exactly one of compare, sweep (got compare, sweep)"),
+                    "runs[0]: give exactly one of compare, sweep, probe (got compare, sweep)"),
     "compare without laws": (_study(**{"runs/0/laws": None}),
                              "runs[0].laws: is required with compare (a list, or all)"),
     "bad set key": (_study(**{"runs/0/set": {"durration": 2.0}}),

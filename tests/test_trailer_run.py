@@ -9,13 +9,15 @@ Independent computations: closed-form derivatives of the elementary functions (f
 jets); the complex step of the inverse chained transformation (the reference's velocity);
 central differences with their truncation bound (its higher derivatives); the trailer law
 and plant called directly (the registered kind on the ideal plant); the single run (the
-batch engine, bit for bit); MuJoCo's own body velocities (the placement); the contact
-creep of models/diffdrive scaled from the paper's scenario (the MuJoCo floor).
+batch engine, bit for bit); MuJoCo's own body velocities (the placement); the train's
+kinetic energy (what its reference asks of the motors). The MuJoCo floor of the shipped
+scenario is tests/test_scenarios.py's (it shares that run).
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import subprocess
@@ -28,6 +30,7 @@ import yaml
 from mcap.reader import make_reader
 from rerun.chunk import RrdReader
 
+from nh_mj.core import feasibility
 from nh_mj.core.jet import Jet
 from nh_mj.core.plant import DivergenceError
 from nh_mj.core.trailer import TrailerTrain
@@ -38,13 +41,12 @@ from nh_mj.io import mcap_log
 from nh_mj.io.rerun_view import mcap_to_rrd
 from nh_mj.io.scenario import SCENARIO_DIR, ScenarioError, parse_scenario
 from nh_mj.run.loop import make_environment_and_policy, run_closed_loop
-from nh_mj.run.resolve import initial_train_state, resolve
+from nh_mj.run.resolve import initial_train_state, reference_warning, resolve
 from nh_mj.run.run import run_scenario
 from nh_mj.sim import robot_model as rm
 from nh_mj.sweeps.batch import run_batch
 from nh_mj.sweeps.scenarios import robots_from_scenarios
 
-EPS = np.finfo(float).eps
 H = 1e-20  # complex step
 BASE = yaml.safe_load((SCENARIO_DIR / "trailer_sine.yaml").read_text())
 BASE["render"] = {"enabled": False}
@@ -152,6 +154,10 @@ def test_reference_refuses_a_train_driving_backwards() -> None:
         TrainReference(ChainedSine(4, -0.5), TrailerTrain((0.5,)))
     with pytest.raises(ValueError, match="chained order 5"):
         TrainReference(ChainedSine(5, 0.5), TrailerTrain((0.5,)))
+    # (A/w)(c/w)² = 1e-3 · (1e4)² = 1e5: allowed; at c/w = 1e5 it is 1e7: refused
+    TrainReference(ChainedSine(4, 1.0, 1e-7, 1e-4), TrailerTrain((0.5,)))
+    with pytest.raises(ValueError, match="lower the amplitude"):
+        TrainReference(ChainedSine(4, 10.0, 1e-7, 1e-4), TrailerTrain((0.5,)))
 
 
 # ------------------------------------------------------------- validation and resolve
@@ -191,6 +197,48 @@ def test_resolve_gives_the_tractor_and_its_trailers() -> None:
     assert setup.true_params.robot == rm.robot_params(rm.load_model())
     assert setup.trailers == rm.trailer_params(setup.model)
     assert law.model.trailers == setup.trailers
+
+
+# ------------------------------------------------------------- what the reference asks
+
+def test_train_demand_is_the_trains_power_and_the_robots_without_mass() -> None:
+    """What the train's reference asks of the motors (nh_mj.core.feasibility.train_demand):
+    the wheel torques' power equals the rate of the train's kinetic energy (the complex
+    step of TrailerPlant.kinetic_energy along q̇, v̇: no subtraction), to 1e-12 of the
+    largest power; with massless trailers it is the robot's own demand (the same
+    products, to 1e-15); İ against central differences of I at h = 1 ms (truncation
+    h²/6 times the third derivative of I, below 10 A/s³ here: 2e-6 A/s)."""
+    ref = REFERENCES[1]
+    setup = resolve(_scenario())
+    plant = TrailerPlant(setup.true_params, setup.trailers)
+    t = np.linspace(0.5, 3.25, 2751)
+    d = feasibility.train_demand(ref.sample, ref.state, t, plant)
+    q, v = ref.state(t), d.v
+    q_dot = ref.train.qdot(q, v)
+    energy_rate = plant.kinetic_energy(q + 1j * H * q_dot, v + 1j * H * d.v_dot).imag / H
+    b = np.array([m.gear * m.KN for m in plant.params.motors])
+    power = np.sum(b * d.current * d.wheel_speed, axis=1)
+    np.testing.assert_allclose(power, energy_rate, rtol=0, atol=1e-12 * np.abs(power).max())
+    assert np.abs(power).max() > 0.1  # the trailers do load the motors
+    current_rate = (d.current[2:] - d.current[:-2]) / (t[2] - t[0])
+    L = np.array([m.L for m in plant.params.motors])
+    np.testing.assert_allclose(d.inductive[1:-1] / L, current_rate, rtol=0, atol=2e-6)
+    light = TrailerPlant(setup.true_params, tuple(
+        dataclasses.replace(tr, m_t=0.0, J_t=0.0) for tr in setup.trailers))
+    alone = feasibility.demand(*feasibility.reference_motion(ref.sample, t), t,
+                               setup.true_params)
+    np.testing.assert_allclose(feasibility.train_demand(ref.sample, ref.state, t, light).voltage,
+                               alone.voltage, rtol=1e-15, atol=1e-15)
+
+
+def test_a_supply_too_low_for_the_train_is_reported() -> None:
+    """nh-mj's feasibility warning, for the train's reference: one line naming the file
+    and the reference, with the voltage the train needs above the supply."""
+    sc = _scenario(**{"motors.supply": 2.0})
+    warning = reference_warning(sc, "trailer_sine.yaml")
+    assert warning is not None and warning.startswith("trailer_sine.yaml: reference: needs ")
+    assert "above the 2 V supply" in warning and "\n" not in warning
+    assert reference_warning(_scenario(), "trailer_sine.yaml") is None
 
 
 # ------------------------------------------------------------------- the ideal plant
@@ -324,42 +372,10 @@ def test_log_holds_the_trailers_and_rerun_shows_them(tmp_path) -> None:
     assert "/xy/trailers" in entities
 
 
-# ----------------------------------------------------------- MuJoCo: the contact floor
-
-def test_mujoco_floor_is_the_contact_creep() -> None:
-    """The shipped scenario's error after 10 s is the wheel contacts' sideways creep:
-    c v θ̇ (c = 0.99 ms), at the reference's peak speed and tractor yaw rate, scaled by
-    the paper's scenario (creep 2 m/s · 1 rad/s · c leaving 1.2e-3 m, asserted in
-    tests/test_scenarios.py): within ±25 % (the two references differ in how long the
-    creep lasts at its peak)."""
-    sc = _scenario()
-    steps: list = []
-    run_closed_loop(resolve(sc), steps.append)
-    floor = max(max(abs(c) for c in s.e) for s in steps if s.t >= 10.0)
-    ref = resolve(sc).reference.curve
-    t = np.linspace(0.0, ref.period, 2001)
-    speed = max(ref.sample(x).vd[0] for x in t[::40])
-    creep = 0.99e-3 * speed * np.abs(ref.heading_rate(t)).max()
-    predicted = creep * 1.2e-3 / (0.99e-3 * 2.0 * 1.0)
-    assert floor == pytest.approx(predicted, rel=0.25)
-    assert EPS < floor < 2.5e-4  # the scenario's bound
-    # the published number (docs/studies/trailer) reproduces: the same run, so equal here;
-    # on another CPU numpy's kernels differ by ulps in the law's sin, cos and complex
-    # arithmetic, which the contracting loop keeps far below 1e-6 of the error
-    assert floor == pytest.approx(_committed("with_trailer", "fu2018_trailer")["max_e"],
-                                  rel=1e-6)
-
-
 # ------------------------------------------------------------------ the study page
 
 ROOT = SCENARIO_DIR.parent
 STUDY, PAGE = ROOT / "studies" / "trailer.yaml", ROOT / "docs" / "studies" / "trailer"
-
-
-def _committed(block: str, law: str) -> dict:
-    doc = json.loads((PAGE / "study.json").read_text())
-    run = next(r for r in doc["runs"] if r["id"] == block)
-    return next(row for row in run["rows"] if row["law"] == law)["metrics"]
 
 
 def test_the_committed_trailer_page_is_what_its_json_renders_to() -> None:
@@ -378,8 +394,8 @@ def test_trailer_study_short_form_runs_every_block(tmp_path) -> None:
     assert res.returncode == 0, res.stderr
     doc = json.loads((tmp_path / "page" / "study.json").read_text())
     rows = {r["id"]: r["rows"] for r in doc["runs"]}
-    assert list(rows) == ["with_trailer", "without_trailer", "hitch_roa", "ideal_500",
-                          "ideal_1000", "ideal_line"]
+    assert list(rows) == ["with_trailer", "without_trailer", "hitch_roa", "ideal_sine",
+                          "ideal_line"]
     assert all(rows.values())
     refused = [r for r in rows["without_trailer"] if r["law"] == "fu2018_trailer"]
     assert refused[0]["status"] == "refused" and "tows none" in refused[0]["message"]

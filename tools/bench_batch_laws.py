@@ -2,8 +2,9 @@
 against the loop over their scalar controllers (Controller.step, what a single run calls),
 one thread: the wheel-speed cascades kanayama and jiang_nijmeijer (WheelSpeedBatch) and the
 Fu family's fu2018_bounded (at 48 V, the region-of-attraction sweep's supply, and at 12 V
-with an 8 A current limit, where its clamp and voltage window act), fu2018_torque and
-fu2018_adaptive.
+with an 8 A current limit, where its clamp and voltage window act), fu2018_torque,
+fu2018_adaptive, and fu2018_trailer (the robot towing one trailer, on the chained sine of
+scenarios/trailer_sine.yaml: its states carry the trailer's heading).
 
 N robots track the paper's circle at 1 kHz, with per-robot gains (so the batch holds (N,)
 parameter rows, not broadcast floats); the measured states are random (poses within 1 m
@@ -35,10 +36,14 @@ from nh_mj.core.controllers.base import ControllerContext  # noqa: E402
 from nh_mj.core.controllers.fu2018_adaptive import FuAdaptiveController  # noqa: E402
 from nh_mj.core.controllers.fu2018_bounded import FuBoundedController  # noqa: E402
 from nh_mj.core.controllers.fu2018_torque import FuTorqueController  # noqa: E402
+from nh_mj.core.controllers.fu2018_trailer import FuTrailerController  # noqa: E402
 from nh_mj.core.controllers.jiang_nijmeijer import JiangNijmeijerController  # noqa: E402
 from nh_mj.core.controllers.kanayama import KanayamaController  # noqa: E402
 from nh_mj.core.params import PlantParams  # noqa: E402
-from nh_mj.core.reference import Ellipse, make_reference  # noqa: E402
+from nh_mj.core.reference import Ellipse, Reference, make_reference  # noqa: E402
+from nh_mj.core.trailer import TrailerTrain  # noqa: E402
+from nh_mj.core.trailer_dynamics import TrailerParams  # noqa: E402
+from nh_mj.core.trailer_reference import ChainedSine, TrainReference  # noqa: E402
 from nh_mj.io.lmi_cache import cached_design  # noqa: E402
 
 # label -> (law, the gain spread over the robots, supply (V), current limit (A))
@@ -47,31 +52,45 @@ LAWS = {"kanayama": (KanayamaController, "kx", 48.0, math.inf),
         "fu2018_bounded": (FuBoundedController, "k1", 48.0, math.inf),
         "fu2018_bounded 12V 8A": (FuBoundedController, "k1", 12.0, 8.0),
         "fu2018_torque": (FuTorqueController, "k1", 48.0, math.inf),
-        "fu2018_adaptive": (FuAdaptiveController, "k1", 48.0, math.inf)}
+        "fu2018_adaptive": (FuAdaptiveController, "k1", 48.0, math.inf),
+        "fu2018_trailer": (FuTrailerController, "k1", 48.0, math.inf)}
 RATE = 1000.0
+TRAILER = TrailerParams(m_t=3.25, J_t=0.0877667, d=0.5)  # models/diffdrive_trailer's
+
+
+def _reference(cls: type) -> Reference:
+    """The paper's circle, or for the trailer law scenarios/trailer_sine.yaml's chained sine."""
+    if cls is not FuTrailerController:
+        return make_reference(Ellipse(a=2.0, b=2.0, rate=1.0))
+    curve = TrainReference(ChainedSine(4, 0.6, 0.2, 0.6), TrailerTrain((TRAILER.d,)))
+    return Reference(curve, cls.heading_band(curve, cls.Options()))
 
 
 def controllers(label: str, n: int) -> list:
     """n controllers of ``label`` on the circle, the gain spread over 1..3."""
     cls, gain, supply, limit = LAWS[label]
-    context = ControllerContext(PlantParams(), make_reference(Ellipse(a=2.0, b=2.0, rate=1.0)),
-                                rate=RATE, supply=supply, current_limit=limit,
-                                design=cached_design)
+    context = ControllerContext(PlantParams(), _reference(cls), rate=RATE, supply=supply,
+                                current_limit=limit, design=cached_design,
+                                trailers=(TRAILER,) if cls is FuTrailerController else ())
     return [cls(context, cls.Options(**{gain: 1.0 + 2.0 * i / max(n - 1, 1)}))
             for i in range(n)]
 
 
 def states(cs: list, steps: int, seed: int) -> list[tuple[float, np.ndarray, np.ndarray,
                                                           np.ndarray]]:
-    """(t, qv (5, n), current (2, n), omega (2, n)) of each step."""
+    """(t, qv (5 + k, n), current (2, n), omega (2, n)) of each step: the trailers'
+    headings (k rows) within 0.3 rad of the tractor's, inside the chained form's domain."""
     rng = np.random.default_rng(seed)
-    n = len(cs)
+    n, k_trailers = len(cs), cs[0].trailers
     out = []
     for k in range(steps):
         t = k / RATE
-        qv = np.empty((5, n))
-        qv[:3] = np.array(cs[0].reference.sample(t).qd)[:, None] + rng.uniform(-1, 1, (3, n))
-        qv[3:] = rng.uniform(-2, 2, (2, n))
+        qv = np.empty((5 + k_trailers, n))
+        spread = 0.3 if k_trailers else 1.0  # a train stays where its chained form exists
+        qv[:3] = (np.array(cs[0].reference.sample(t).qd)[:, None]
+                  + rng.uniform(-spread, spread, (3, n)))
+        qv[5:] = qv[2] + rng.uniform(-0.3, 0.3, (k_trailers, n))
+        qv[3:5] = rng.uniform(-2, 2, (2, n))
         out.append((t, qv, rng.uniform(-15, 15, (2, n)), rng.uniform(-200, 200, (2, n))))
     return out
 
@@ -88,7 +107,8 @@ def time_batch(cs: list, inputs: list) -> float:
 
 def time_scalar(cs: list, inputs: list) -> float:
     """Seconds of the same steps through each controller's ``step``."""
-    rows = [(t, [(tuple(qv[:3, i].tolist()), tuple(qv[3:, i].tolist()),
+    pose = [0, 1, 2, *range(5, 5 + cs[0].trailers)]  # (x, y, θ0, θ1..θk)
+    rows = [(t, [(tuple(qv[pose, i].tolist()), tuple(qv[3:5, i].tolist()),
                   tuple(current[:, i].tolist()), tuple(omega[:, i].tolist()))
                  for i in range(len(cs))]) for t, qv, current, omega in inputs]
     for c in cs:

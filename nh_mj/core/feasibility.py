@@ -31,6 +31,7 @@ import numpy as np
 
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import RefSample
+from nh_mj.core.trailer_plant import TrailerPlant
 
 SAMPLE_PERIOD = 0.01
 """The reference is sampled every 10 ms at most (s), with at least 2001 samples."""
@@ -88,12 +89,42 @@ def demand(v: np.ndarray, v_dot: np.ndarray, v_ddot: np.ndarray, t: np.ndarray,
     v(t) (its first two derivatives v̇, v̈ for the torques and their rate), by the
     friction-free reduced dynamics of the module docstring."""
     r = params.robot
+    inertia = np.array([r.m, r.I0])
+    return _demand_of(v, v_dot, inertia * v_dot, inertia * v_ddot, t, params)
+
+
+def train_demand(sample: Callable[[float], RefSample], state: Callable[[np.ndarray], np.ndarray],
+                 t: np.ndarray, plant: TrailerPlant) -> Demand:
+    """The demand of a reference of the robot towing trailers (``plant``: the tractor,
+    its motors and the trailers), at the times ``t`` (s): ``sample`` gives the tractor's
+    motion as for the robot, ``state`` the train's state q(t) (N, k + 3) along the
+    reference. The forward force is μ(q) v̇1 + ½ μ̇ v1 (nh_mj.core.trailer_plant: μ the
+    train's forward inertia), its rate (3/2) μ̇ v̇1 + μ v̈1 + ½ μ̈ v1, μ̈ by the complex
+    step of μ̇ along (q̇, v̇); the yaw equation is the robot's."""
+    v, v_dot, v_ddot = reference_motion(sample, t)
+    q = state(t)
+    mu, mu_dot = plant.forward_inertia(q, v)
+    h = 1e-20  # complex step: no subtraction, so no cancellation
+    q_dot = plant.train.qdot(q, v)
+    mu_ddot = plant.forward_inertia(q + 1j * h * q_dot, v + 1j * h * v_dot)[1].imag / h
+    I0 = plant.params.robot.I0
+    force = np.column_stack([mu * v_dot[:, 0] + 0.5 * mu_dot * v[:, 0], I0 * v_dot[:, 1]])
+    force_dot = np.column_stack([1.5 * mu_dot * v_dot[:, 0] + mu * v_ddot[:, 0]
+                                 + 0.5 * mu_ddot * v[:, 0], I0 * v_ddot[:, 1]])
+    return _demand_of(v, v_dot, force, force_dot, t, plant.params)
+
+
+def _demand_of(v: np.ndarray, v_dot: np.ndarray, force: np.ndarray, force_dot: np.ndarray,
+               t: np.ndarray, params: PlantParams) -> Demand:
+    """The demand of the motion v(t) whose generalized forces (forward N, yaw N·m) are
+    ``force`` (N, 2), and their rates ``force_dot``."""
+    r = params.robot
     P, E = r.wheel_radius, r.half_axle
     sign = np.array([1.0, -1.0])
     wheel = (v[:, :1] + sign * E * v[:, 1:]) / P
-    # τ1,2 = (P/2)(m v̇1 ± I0 v̇2 / E), and the same for their rates
-    tau = 0.5 * P * (r.m * v_dot[:, :1] + sign * r.I0 * v_dot[:, 1:] / E)
-    tau_dot = 0.5 * P * (r.m * v_ddot[:, :1] + sign * r.I0 * v_ddot[:, 1:] / E)
+    # τ1,2 = (P/2)(F ± T / E), F the forward force, T the yaw torque; and their rates
+    tau = 0.5 * P * (force[:, :1] + sign * force[:, 1:] / E)
+    tau_dot = 0.5 * P * (force_dot[:, :1] + sign * force_dot[:, 1:] / E)
     mp = params.motors
     b = np.array([m.gear * m.KN for m in mp])
     current, current_dot = tau / b, tau_dot / b

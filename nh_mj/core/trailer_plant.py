@@ -44,7 +44,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -88,48 +88,26 @@ class TrailerPlant:
         """b = (n1 KN1, n2 KN2) (N·m/A): wheel torque per armature current."""
         return np.array([mp.gear * mp.KN for mp in self.params.motors])
 
-    def _trailer_terms(self, q: Array, v0: Array, w0: Array) -> tuple[Array, Array, list]:
-        """(μ, μ̇, [θ̇_1, ..., θ̇_k]) in one pass along the train: v_i = v0 c_i and
-        θ̇_i = v0 s_i with c_i = c_{i−1} cos φ_i, s_i = c_{i−1} sin φ_i / d_i, c_0 = 1."""
-        mu = self.params.robot.m + 0.0 * q[..., 0]
-        mu_dot = 0.0 * mu
-        rates = []
-        c, c_dot, rate_prev = 1.0, 0.0, w0            # θ̇_0 = ω0
-        for i, tr in enumerate(self.trailers, start=1):
-            phi = q[..., i + 1] - q[..., i + 2]
-            sp, cp = np.sin(phi), np.cos(phi)
-            s = c * sp / tr.d                         # θ̇_i / v0 (rad/m)
-            phi_dot = rate_prev - v0 * s
-            s_dot = (c_dot * sp + c * cp * phi_dot) / tr.d
-            c, c_dot = c * cp, c_dot * cp - c * sp * phi_dot   # v_i / v0 and its rate
-            mu = mu + tr.m_t * c**2 + tr.J_t * s**2
-            mu_dot = mu_dot + 2.0 * (tr.m_t * c * c_dot + tr.J_t * s * s_dot)
-            rate_prev = v0 * s
-            rates.append(rate_prev)
-        return mu, mu_dot, rates
+    @functools.cached_property
+    def constants(self) -> PlantConstants:
+        """The constants the dynamics read (:func:`forward_inertia` and the others)."""
+        r = self.params.robot
+        return PlantConstants(m=r.m, I0=r.I0, trailers=self.trailers,
+                              b=self.torque_per_amp, B=self.input_matrix())
 
     def forward_inertia(self, q: ArrayLike, nu: ArrayLike) -> tuple[Array, Array]:
         """(μ, μ̇) at q (..., k + 3) moving with ν = (v0, ω0): μ in kg, μ̇ = dμ/dt along
         q̇ = S(q) ν in kg/s."""
-        nu = np.asarray(nu)
-        mu, mu_dot, _ = self._trailer_terms(np.asarray(q), nu[..., 0], nu[..., 1])
-        return mu, mu_dot
+        return forward_inertia(self.constants, q, nu)
 
     def mass_matrix(self, q: ArrayLike) -> Array:
         """M̄(q) (..., 2, 2): kg in the (v0, v0) entry, kg·m² in the (ω0, ω0) entry."""
         q = np.asarray(q)
-        mu, _ = self.forward_inertia(q, np.zeros((*q.shape[:-1], 2)))
-        out = np.zeros((*np.shape(mu), 2, 2), dtype=np.result_type(mu, float))
-        out[..., 0, 0] = mu
-        out[..., 1, 1] = self.params.robot.I0
-        return out
+        return inertia_matrices(self.constants, q, np.zeros((*q.shape[:-1], 2)))[0]
 
     def coriolis_matrix(self, q: ArrayLike, nu: ArrayLike) -> Array:
         """C̄(q, ν) (..., 2, 2): C̄ ν is the velocity-product force (N, N·m)."""
-        _, mu_dot = self.forward_inertia(q, nu)
-        out = np.zeros((*np.shape(mu_dot), 2, 2), dtype=np.result_type(mu_dot, float))
-        out[..., 0, 0] = 0.5 * mu_dot
-        return out
+        return inertia_matrices(self.constants, q, nu)[1]
 
     def input_matrix(self) -> NDArray[np.float64]:
         """B̄ (2, 2): generalized forces (N, N·m) per wheel torque (N·m)."""
@@ -147,11 +125,7 @@ class TrailerPlant:
 
     def acceleration(self, q: ArrayLike, nu: ArrayLike, current: ArrayLike) -> Array:
         """ν̇ = M̄⁻¹ (B̄ τ − C̄ ν) (m/s², rad/s²) under the currents I (A), τ = b I."""
-        q, nu = np.asarray(q), np.asarray(nu)
-        mu, mu_dot = self.forward_inertia(q, nu)
-        force = (self.torque_per_amp * np.asarray(current)) @ self.input_matrix().T
-        return np.stack([(force[..., 0] - 0.5 * mu_dot * nu[..., 0]) / mu,
-                         force[..., 1] / self.params.robot.I0], axis=-1)
+        return acceleration(self.constants, q, nu, current)
 
     def kinetic_energy(self, q: ArrayLike, nu: ArrayLike) -> Array:
         """½ μ v0² + ½ I0 ω0² (J) of the whole train."""
@@ -165,7 +139,7 @@ class TrailerPlant:
         the train's kinematics in batch form; the tests compare the two)."""
         n = self.k + 3
         th0, v0, w0, I1, I2 = s[2], s[n], s[n + 1], s[n + 2], s[n + 3]
-        mu, mu_dot, rates = self._trailer_terms(s[:n], v0, w0)
+        mu, mu_dot, rates = _trailer_terms(self.constants, s[:n], v0, w0)
         r, (m1, m2) = self.params.robot, self.params.motors
         P, E = r.wheel_radius, r.half_axle
         tau1, tau2 = m1.gear * m1.KN * I1, m2.gear * m2.KN * I2
@@ -178,6 +152,86 @@ class TrailerPlant:
     def applied(self, V: ArrayLike) -> NDArray[np.float64]:
         """What reaches the motors of the voltages V a law sends: clipped to ±supply."""
         return np.clip(np.asarray(V, dtype=float), -self.supply, self.supply)
+
+
+class PlantConstants(NamedTuple):
+    """What the dynamics read: of one plant (m, I0 floats, b (2,), B̄ (2, 2)) or of N
+    plants stacked along a leading batch axis (m, I0 (N,), b (N, 2), B̄ (N, 2, 2)), any of
+    them left unstacked where all are equal (numpy broadcasts it).
+
+    m: the tractor's mass (kg); I0: its yaw inertia about O (kg·m²); trailers: k objects
+    with m_t (kg), J_t (kg·m²) and d (m) (:class:`TrailerParams`, or their columns as (N,)
+    arrays); b: torque per amp (N·m/A); B: B̄ (1/m), generalized forces per wheel torque.
+    """
+
+    m: Any
+    I0: Any
+    trailers: tuple
+    b: Any
+    B: Any
+
+
+def matvec(A: Array, x: Array) -> Array:
+    """A x on the last axes, A (..., r, c), x (..., c) → (..., r), for any batch shape:
+    elementwise products summed left to right, so that every robot of a batch gets the
+    bits it gets alone (numpy's matmul may group the sums by the arrays' layout)."""
+    out = A[..., :, 0] * x[..., None, 0]
+    for j in range(1, x.shape[-1]):
+        out = out + A[..., :, j] * x[..., None, j]
+    return out
+
+
+def _trailer_terms(c: PlantConstants, q: Array, v0: Array, w0: Array
+                   ) -> tuple[Array, Array, list]:
+    """(μ, μ̇, [θ̇_1, ..., θ̇_k]) in one pass along the train: v_i = v0 c_i and
+    θ̇_i = v0 s_i with c_i = c_{i−1} cos φ_i, s_i = c_{i−1} sin φ_i / d_i, c_0 = 1."""
+    mu = c.m + 0.0 * q[..., 0]
+    mu_dot = 0.0 * mu
+    rates = []
+    ci, ci_dot, rate_prev = 1.0, 0.0, w0          # θ̇_0 = ω0
+    for i, tr in enumerate(c.trailers, start=1):
+        phi = q[..., i + 1] - q[..., i + 2]
+        sp, cp = np.sin(phi), np.cos(phi)
+        s = ci * sp / tr.d                        # θ̇_i / v0 (rad/m)
+        phi_dot = rate_prev - v0 * s
+        s_dot = (ci_dot * sp + ci * cp * phi_dot) / tr.d
+        ci, ci_dot = ci * cp, ci_dot * cp - ci * sp * phi_dot   # v_i / v0 and its rate
+        mu = mu + tr.m_t * ci**2 + tr.J_t * s**2
+        mu_dot = mu_dot + 2.0 * (tr.m_t * ci * ci_dot + tr.J_t * s * s_dot)
+        rate_prev = v0 * s
+        rates.append(rate_prev)
+    return mu, mu_dot, rates
+
+
+def forward_inertia(c: PlantConstants, q: ArrayLike, nu: ArrayLike) -> tuple[Array, Array]:
+    """(μ, μ̇) (kg, kg/s) of the plant(s) ``c`` at q (..., k + 3) moving with ν (..., 2)."""
+    nu = np.asarray(nu)
+    mu, mu_dot, _ = _trailer_terms(c, np.asarray(q), nu[..., 0], nu[..., 1])
+    return mu, mu_dot
+
+
+def inertia_matrices(c: PlantConstants, q: ArrayLike, nu: ArrayLike) -> tuple[Array, Array]:
+    """(M̄(q), C̄(q, ν)) (..., 2, 2) of the plant(s) ``c`` at q (..., k + 3) moving with
+    ν (..., 2), from one pass along the train: M̄ = diag(μ, I0) (kg, kg·m²),
+    C̄ = [[½ μ̇, 0], [0, 0]] (kg/s)."""
+    mu, mu_dot = forward_inertia(c, q, nu)
+    dtype = np.result_type(mu, mu_dot, float)
+    M = np.zeros((*np.shape(mu), 2, 2), dtype=dtype)
+    M[..., 0, 0] = mu
+    M[..., 1, 1] = c.I0
+    C = np.zeros_like(M)
+    C[..., 0, 0] = 0.5 * mu_dot
+    return M, C
+
+
+def acceleration(c: PlantConstants, q: ArrayLike, nu: ArrayLike, current: ArrayLike) -> Array:
+    """ν̇ = M̄⁻¹ (B̄ τ − C̄ ν) (..., 2) (m/s², rad/s²) of the plant(s) ``c`` under the
+    currents I (..., 2) (A), τ = b I."""
+    q, nu = np.asarray(q), np.asarray(nu)
+    mu, mu_dot = forward_inertia(c, q, nu)
+    force = matvec(c.B, c.b * np.asarray(current))
+    return np.stack([(force[..., 0] - 0.5 * mu_dot * nu[..., 0]) / mu,
+                     force[..., 1] / c.I0], axis=-1)
 
 
 def initial_state(q0: ArrayLike, nu0: ArrayLike = (0.0, 0.0),

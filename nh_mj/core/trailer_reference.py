@@ -34,6 +34,7 @@ from nh_mj.core.trailer import TrailerTrain
 Array = NDArray[np.float64] | NDArray[np.complex128]
 _H = 1e-20  # complex-step size (no subtraction: no cancellation at any tiny h)
 _ORDER = 4  # the path derivatives planar_sample needs
+_AMPLITUDE_MAX = 1e6  # of any chained coordinate's swing (m, 1/m, −, ...)
 
 
 class ChainedReference(NamedTuple):
@@ -131,10 +132,20 @@ class TrainReference:
         if self.chained.n != self.train.n:
             raise ValueError(f"the reference has chained order {self.chained.n}, the train "
                              f"of {self.train.k} trailer(s) n = {self.train.n}")
-        if not self.chained.u1d > 0.0:
-            raise ValueError(f"u1d = {self.chained.u1d:g} m/s: the train must drive forward "
+        c = self.chained
+        if not c.u1d > 0.0:
+            raise ValueError(f"u1d = {c.u1d:g} m/s: the train must drive forward "
                              "(u1d > 0, the last axle advancing along +y); pushing trailers "
                              "backwards is not modelled")
+        # the amplitudes (|A|/w)(c/w)^(j−2) of x2..xn: far beyond any train (a curvature of
+        # 1e6 /m, a lateral sweep of 1e6 m), and far inside the floats
+        worst = max(abs(c.amplitude) / c.omega * (c.u1d / c.omega) ** (j - 2)
+                    for j in range(2, c.n + 1))
+        if not worst <= _AMPLITUDE_MAX:
+            raise ValueError(f"amplitude {c.amplitude:g} at omega = {c.omega:g} rad/s and "
+                             f"u1d = {c.u1d:g} m/s makes a chained coordinate swing by "
+                             f"{worst:.3g} (more than {_AMPLITUDE_MAX:g}); lower the "
+                             "amplitude or raise omega")
 
     @property
     def period(self) -> float:
@@ -147,9 +158,10 @@ class TrainReference:
         q = self.train.from_chained(self.chained.states(np.asarray(t, dtype=float)))
         return self.train.unit_poses(q)
 
-    def state(self, t: float) -> NDArray[np.float64]:
-        """The train's reference state qd = (x0, y0, θ0, θ1, ..., θk) at t (s)."""
-        return self.train.from_chained(self.chained.states(np.asarray(float(t))))
+    def state(self, t: NDArray[np.float64] | float) -> NDArray[np.float64]:
+        """The train's reference state qd = (x0, y0, θ0, θ1, ..., θk) at times t (s),
+        shape (..., k + 3)."""
+        return self.train.from_chained(self.chained.states(np.asarray(t, dtype=float)))
 
     def heading_rate(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         """The tractor's reference heading rate θ̇0d (rad/s) at times t (s), by the

@@ -15,6 +15,7 @@ import hashlib
 import importlib.metadata
 import json
 import os
+import threading
 from dataclasses import asdict
 from pathlib import Path
 
@@ -78,9 +79,15 @@ def cached_design(n: int, D: float, T: float, options: LMIOptions) -> LMIDesign:
     design = design_gain(n, D, T, options)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(json.dumps(asdict(design)))
-        tmp.replace(path)  # atomic: concurrent runs never read a half-written entry
+        # Named by process and thread: no two live writers (processes, such as pytest-xdist
+        # workers, or the threads of one, such as a Dask worker's) write the same temp file.
+        tmp = path.with_suffix(f".tmp{os.getpid()}-{threading.get_ident()}")
+        try:
+            tmp.write_text(json.dumps(asdict(design)))
+            tmp.replace(path)  # atomic: concurrent runs never read a half-written entry
+        except BaseException:
+            tmp.unlink(missing_ok=True)  # no temp file left behind
+            raise
     except OSError:
         pass  # a read-only home still gets the design, just not cached
     return design

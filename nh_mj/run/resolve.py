@@ -3,6 +3,7 @@ and the controller, with one-line errors for what only these can tell (no steppi
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -14,16 +15,24 @@ import numpy as np
 
 from nh_mj.core.controllers import controller_class
 from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
-from nh_mj.core.feasibility import describe, excesses, reference_demand
+from nh_mj.core.feasibility import (
+    describe,
+    excesses,
+    reference_demand,
+    sample_times,
+    train_demand,
+)
 from nh_mj.core.params import PlantParams
 from nh_mj.core.reference import Reference
 from nh_mj.core.trailer_dynamics import TrailerParams
+from nh_mj.core.trailer_plant import TrailerPlant
+from nh_mj.core.trailer_reference import TrainReference
 from nh_mj.io.assumption import checked_band
 from nh_mj.io.lmi_cache import cached_design
 from nh_mj.io.reference_specs import curve_of
 from nh_mj.io.scenario import Render, Scenario, ScenarioError
 from nh_mj.sim import robot_model
-from nh_mj.sim.build import MotorOverrides, RobotBuild, build_model
+from nh_mj.sim.build import MotorOverrides, RobotBuild, compile_build, robot_xml, with_supply
 from nh_mj.sim.render import RenderSettings, RenderSetupError, check_settings
 
 MODELS_DIR = robot_model.MODEL_DIR.parent  # models/ of the checkout, or of the installed package
@@ -34,20 +43,27 @@ class Setup:
     """Everything a run is made of, resolved from a Scenario.
 
     ``kind`` is the law that runs (the scenario's, or another for ``nh-mj compare``);
-    ``supply`` the driver's voltage limit (V) of the compiled model; ``trailers`` the
-    trailers it tows (true parameters, from the tractor back; empty for none).
+    ``build`` what the model was built from; ``supply`` the driver's voltage limit (V) of
+    the compiled model; ``trailers`` the trailers it tows (true parameters, from the
+    tractor back; empty for none).
     """
 
     scenario: Scenario
     kind: str
     model: mujoco.MjModel
-    mjcf: str
+    build: RobotBuild
     true_params: PlantParams
     controller_params: PlantParams
     reference: Reference
     controller: Controller
     supply: float
     trailers: tuple[TrailerParams, ...] = ()
+
+    @functools.cached_property
+    def mjcf(self) -> str:
+        """The MJCF text of the compiled robot (its log's attachment), written on demand:
+        a sweep never needs it."""
+        return robot_xml(self.build)
 
 
 def model_path_of(scenario: Scenario) -> Path:
@@ -71,7 +87,7 @@ def render_settings_of(render: Render) -> RenderSettings:
 
 
 def _compile(scenario: Scenario, file: str
-             ) -> tuple[mujoco.MjModel, str, PlantParams, tuple[TrailerParams, ...]]:
+             ) -> tuple[mujoco.MjModel, RobotBuild, PlantParams, tuple[TrailerParams, ...]]:
     path = model_path_of(scenario)
     if not path.is_file():
         raise ScenarioError(file, "robot.model", f"no model folder {scenario.robot.model!r} "
@@ -86,21 +102,27 @@ def _compile(scenario: Scenario, file: str
         motors=MotorOverrides(L=m.L, R=m.R, Ka=m.Ka, KN=m.KN, gear=m.gear, supply=m.supply),
         timestep=scenario.physics.timestep, motor_model=m.model)
     try:
-        return _compiled(build)
+        # the supply is no physics: one compile serves every supply (a sweep over it)
+        model, params, trailers = _compiled(dataclasses.replace(
+            build, motors=dataclasses.replace(build.motors, supply=None)))
     except ValueError as exc:
         problem = str(exc).strip().splitlines()[0]
         if m.model == "builtin" and "built-in" in problem:
             raise ScenarioError(file, "motors.model", f"builtin: {problem}") from None
         raise ScenarioError(file, "robot.model", f"{path} does not compile: {problem}") from None
+    if m.supply is not None:
+        model = with_supply(model, m.supply)
+    return model, build, params, trailers
 
 
 @functools.lru_cache(maxsize=32)
 def _compiled(build: RobotBuild
-              ) -> tuple[mujoco.MjModel, str, PlantParams, tuple[TrailerParams, ...]]:
+              ) -> tuple[mujoco.MjModel, PlantParams, tuple[TrailerParams, ...]]:
     """One compiled model per distinct physics, shared by every Setup that has it (a sweep
-    of 1000 model mismatches compiles one; a run steps a copy of it, never this one)."""
-    model, mjcf = build_model(build)
-    return model, mjcf, robot_model.plant_params(model), robot_model.trailer_params(model)
+    of 1000 model mismatches or supplies compiles one; a run steps a copy of it, never
+    this one)."""
+    model = compile_build(build)
+    return model, robot_model.plant_params(model), robot_model.trailer_params(model)
 
 
 def _config_error(exc: ControllerConfigError, kind: str, file: str) -> ScenarioError:
@@ -139,7 +161,7 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
     the renderer can tell.
     """
     kind = scenario.controller.kind if kind is None else kind
-    model, mjcf, true_params, trailers = _compile(scenario, file)
+    model, build, true_params, trailers = _compile(scenario, file)
     _check_train(scenario, trailers, file)
     mismatch = scenario.controller.model_mismatch.model_dump()
     controller_params = true_params.scaled(**{k: v for k, v in mismatch.items() if v != 1.0})
@@ -163,7 +185,7 @@ def resolve(scenario: Scenario, file: str = "scenario", kind: str | None = None)
             raise ScenarioError(file, f"render.{key}", problem) from None
     if controller.trailers:
         _check_domain(scenario, controller, file)
-    return Setup(scenario=scenario, kind=kind, model=model, mjcf=mjcf,
+    return Setup(scenario=scenario, kind=kind, model=model, build=build,
                  true_params=true_params, controller_params=controller_params,
                  reference=reference, controller=controller, supply=supply,
                  trailers=trailers)
@@ -212,13 +234,20 @@ def reference_warning(scenario: Scenario, file: str = "scenario",
     for more than its supply or its driver's current limit (``motors.current_limit``)
     can give, over the run's duration, whatever the law (nh_mj.core.feasibility); None
     when it can be driven. ``setup``: an already resolved one (else the model is
-    compiled here; ScenarioError if it does not)."""
+    compiled here; ScenarioError if it does not). A robot towing trailers along its
+    train's reference is asked for the train's motion (its trailers' inertia included);
+    along another reference, the check knows the tractor alone (docs/trailer.md)."""
     if setup is None:
-        model, _, true_params, _ = _compile(scenario, file)
+        model, _, true_params, trailers = _compile(scenario, file)
         supply = float(np.min(model.actuator_ctrlrange[:, 1]))
     else:
-        true_params, supply = setup.true_params, setup.supply
-    d = reference_demand(curve_of(scenario.reference).sample, scenario.duration, true_params)
+        true_params, supply, trailers = setup.true_params, setup.supply, setup.trailers
+    curve = curve_of(scenario.reference)
+    if trailers and isinstance(curve, TrainReference) and len(trailers) == curve.train.k:
+        d = train_demand(curve.sample, curve.state, sample_times(scenario.duration),
+                         TrailerPlant(true_params, trailers))
+    else:
+        d = reference_demand(curve.sample, scenario.duration, true_params)
     limit = scenario.motors.current_limit
     found = excesses(d, supply, math.inf if limit is None else limit)
     return f"{file}: reference: {describe(d, found)}" if found else None

@@ -29,12 +29,16 @@ from nh_mj.sim.render import RenderUnavailable, gl_problem
 
 
 def _lmi_line(setup: Setup) -> str | None:
-    """The law's LMI design in one line (its α and why, the formulation, K), or None."""
+    """The law's LMI design in one line (its α and why, the formulation, K, and the band
+    of Assumption 1 it is made for, with the quantity it bounds), or None."""
     design = getattr(setup.controller, "design", None)
     if design is None:
         return None
+    band = setup.reference.band
+    quantity = type(setup.controller).band_quantity
     return (f"alpha = {design.alpha_choice}, {design.formulation}, "
-            f"K = ({', '.join(f'{k:.4g}' for k in design.K)})")
+            f"K = ({', '.join(f'{k:.4g}' for k in design.K)}); Assumption 1: "
+            f"|u1d - {band.D:.4g}| < {band.T:.4g} for u1d = {quantity}")
 
 
 def run_scenario(scenario: Scenario, source: str, out_dir: Path, *,

@@ -13,6 +13,7 @@ tools and MuJoCo Warp, which cannot load C plugins.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 from dataclasses import dataclass, field
@@ -145,6 +146,23 @@ def build_model(build: RobotBuild) -> tuple[mujoco.MjModel, str]:
 def compile_build(build: RobotBuild) -> mujoco.MjModel:
     """The compiled robot alone, without writing its MJCF (a sweep's chunk needs none)."""
     return build_spec(build).compile()
+
+
+def robot_xml(build: RobotBuild) -> str:
+    """The MJCF text of the robot ``build`` makes (a run's log attaches it)."""
+    return to_xml(build_spec(build))
+
+
+def with_supply(model: mujoco.MjModel, supply: float) -> mujoco.MjModel:
+    """A copy of ``model`` whose motors' ctrlrange is ±``supply`` (V), limited: the model
+    :func:`build_spec` compiles with that supply override, field for field (the supply
+    enters no other compiled quantity; tests/test_robot_model.py compares them)."""
+    out = copy.copy(model)
+    for name in robot_model.MOTORS:
+        i = out.actuator(name).id
+        out.actuator_ctrlrange[i] = (-supply, supply)
+        out.actuator_ctrllimited[i] = 1
+    return out
 
 
 # ---------------------------------------------------------------- built-in <dcmotor>

@@ -1,6 +1,8 @@
-"""Running a study: each block on its engine (``nh-mj compare``'s :func:`compare`, ``nh-mj
-sweep``'s :func:`run_sweep`), its rows reduced to the study's metrics, the claims judged,
-and every number written to study.json with where and how it was made.
+"""Running a study: each block on its engine (``nh-mj compare``'s :func:`compare`, at each
+point of a compare grid; ``nh-mj sweep``'s :func:`run_sweep`; a probe of
+:mod:`nh_mj.studies.probes`), its rows reduced to the study's metrics (a probe's rows: its
+quantities), the claims judged, and every number written to study.json with where and
+how it was made.
 
 study.json::
 
@@ -8,10 +10,11 @@ study.json::
                meaning, window}]},
      "provenance": {git_revision, git_dirty, nh_mj, mujoco, numpy, python, machine,
                     processor, cpu_model, cpus, system, started, wall_time_s},
-     "runs": [{id, kind, description, prose, source (as the file gives it: a scenario
-               name or path, a sweep file's path, or "inline"), laws, keys, set, count,
-               expect_time_s, wall_time_s,
-               rows: [{law, status, message, point: {key: value}, metrics: {name: value}}]}],
+     "runs": [{id, kind (compare, sweep, "probe NAME"), description, prose, source (as
+               the file gives it: a scenario name or path, a sweep file's path, or
+               "inline"), laws, keys, set, count, expect_time_s, wall_time_s,
+               rows: [{law, status, message, point: {key: value}, metrics: {name: value}}],
+               labels (if given), quantities (probe blocks: [{name, unit, meaning}])}],
      "claims": [the result of nh_mj.studies.claims.judge, one per claim]}
 
 Times in s, metric values in their declared units (null: not measured).
@@ -33,7 +36,7 @@ from nh_mj.core.metric_set import BY_NAME, expect_time
 from nh_mj.run.evaluate import strict_json
 from nh_mj.studies.claims import judge
 from nh_mj.studies.render import STUDY_JSON, STUDY_MD, render
-from nh_mj.studies.spec import ComparePlan, Plan, Study, SweepPlan, plan_keys
+from nh_mj.studies.spec import ComparePlan, Plan, ProbePlan, Study, SweepPlan, plan_keys
 
 RUN_FIELDS = ("description", "kind", "count", "expect_time_s", "wall_time_s")
 """The fields of a run block that prose placeholders may read (``{runs.<id>.<field>}``)."""
@@ -54,14 +57,72 @@ def _number(value: Any) -> Any:
     return value
 
 
-def _compare_rows(plan: ComparePlan, folder: Path, metrics: list[str]
-                  ) -> list[dict[str, Any]]:
+def _compare_point(args: tuple) -> list[dict[str, Any]]:
+    """One point of a compare block: the compare engine's rows, reduced to ``metrics``."""
     from nh_mj.run.compare import compare
 
-    rows = compare(plan.scenario, plan.source, list(plan.laws), folder, file=plan.file,
-                   log=False)
-    return [{"law": r.kind, "status": r.status, "message": r.message, "point": {},
-             "metrics": {m: r[m] for m in metrics}} for r in rows]
+    scenario, source, laws, folder, file, point, metrics = args
+    rows = compare(scenario, source, laws, folder, file=file, log=False)
+    return [{"law": r.kind, "status": r.status, "message": r.message,
+             "point": dict(point), "metrics": {m: r[m] for m in metrics}} for r in rows]
+
+
+_JOBS: list[tuple] = []
+"""The points of the compare block being run on worker processes (forked: each reads
+its point from here by index)."""
+
+
+def _compare_job(index: int) -> list[dict[str, Any]]:
+    return _compare_point(_JOBS[index])
+
+
+def _compare_rows(plan: ComparePlan, folder: Path, metrics: list[str], workers: int = 1
+                  ) -> list[dict[str, Any]]:
+    """Every point of a compare block (a grid's points in order, each into
+    ``folder/point_NNN``; one scenario into ``folder``), on ``workers`` processes."""
+    grid = plan.block.axes is not None
+    jobs = [(sc, src, list(plan.laws), folder / f"point_{k:03d}" if grid else folder,
+             plan.file, point, metrics)
+            for k, (sc, src, point) in enumerate(zip(plan.scenarios, plan.sources,
+                                                     plan.points, strict=True))]
+    if workers > 1 and len(jobs) > 1:
+        import multiprocessing
+
+        import nh_mj.run.compare  # noqa: F401  imported before the fork: every worker
+        # runs the code this process loaded, not what the files hold by then
+
+        global _JOBS
+        _JOBS = jobs  # the forked workers inherit them: a scenario does not pickle
+        try:
+            with multiprocessing.get_context("fork").Pool(min(workers, len(jobs))) as pool:
+                parts = pool.map(_compare_job, range(len(jobs)), chunksize=1)
+        finally:
+            _JOBS = []
+    else:
+        parts = [_compare_point(j) for j in jobs]
+    return [row for part in parts for row in part]
+
+
+def _probe_rows(plan: ProbePlan) -> list[dict[str, Any]]:
+    from nh_mj.studies.probes import run_probe
+
+    rows = []
+    for kind in plan.laws:
+        status, message, values = run_probe(plan.probe, plan.scenario, kind)
+        rows.append({"law": kind, "status": status, "message": message, "point": {},
+                     "metrics": {k: _number(v) for k, v in values.items()}})
+    return rows
+
+
+def quantities_of(plan: Plan) -> list[dict[str, str]] | None:
+    """A probe block's quantities as study.json holds them (name, unit, meaning); None
+    for the engines' blocks (their rows hold the study's metrics)."""
+    if not isinstance(plan, ProbePlan):
+        return None
+    from nh_mj.studies.probes import PROBES
+
+    return [{"name": q.name, "unit": q.unit, "meaning": q.meaning}
+            for q in PROBES[plan.probe].quantities]
 
 
 def _sweep_rows(plan: SweepPlan, folder: Path, metrics: list[str], workers: int
@@ -80,9 +141,18 @@ def _sweep_rows(plan: SweepPlan, folder: Path, metrics: list[str], workers: int
 def _expect_time(plan: Plan) -> float | None:
     """The block's expect time (s): the one of its runs, None if they differ."""
     if isinstance(plan, ComparePlan):
-        return expect_time(plan.scenario)
+        times = {expect_time(sc) for sc in plan.scenarios}
+        return times.pop() if len(times) == 1 else None
+    if isinstance(plan, ProbePlan):
+        return None
     times = {expect_time(plan.sweep.scenario(i)) for i in range(plan.sweep.count)}
     return times.pop() if len(times) == 1 else None
+
+
+def block_metrics_of(plan: Plan, metrics: list[str]) -> list[str]:
+    """The names a block's rows hold: the study's ``metrics``, a probe's quantities."""
+    q = quantities_of(plan)
+    return metrics if q is None else [x["name"] for x in q]
 
 
 def run_block(plan: Plan, folder: Path, metrics: list[str], workers: int = 1
@@ -90,20 +160,30 @@ def run_block(plan: Plan, folder: Path, metrics: list[str], workers: int = 1
     """Run one block into ``folder`` (the engine's own outputs); its study.json entry."""
     start = time.perf_counter()
     block = plan.block
+    metrics = list(block_metrics_of(plan, metrics))
     if isinstance(plan, ComparePlan):
-        rows = _compare_rows(plan, folder, metrics)
-        kind, source, count = "compare", block.compare, len(plan.laws)
+        rows = _compare_rows(plan, folder, metrics, workers)
+        kind, source, count = "compare", block.compare, len(plan.laws) * len(plan.points)
+        laws = list(plan.laws)
+    elif isinstance(plan, ProbePlan):
+        rows = _probe_rows(plan)
+        kind, source, count = f"probe {plan.probe}", block.scenario, len(plan.laws)
         laws = list(plan.laws)
     else:
         rows = _sweep_rows(plan, folder, metrics, workers)
         kind, count = "sweep", plan.sweep.count
         source = block.sweep if isinstance(block.sweep, str) else "inline"
         laws = sorted({r["law"] for r in rows})
-    return {"id": block.id, "kind": kind, "description": block.description,
-            "prose": block.prose, "source": source, "laws": laws,
-            "keys": list(plan_keys(plan)), "set": dict(plan.set), "count": count,
-            "expect_time_s": _expect_time(plan),
-            "wall_time_s": time.perf_counter() - start, "rows": rows}
+    doc = {"id": block.id, "kind": kind, "description": block.description,
+           "prose": block.prose, "source": source, "laws": laws,
+           "keys": list(plan_keys(plan)), "set": dict(plan.set), "count": count,
+           "expect_time_s": _expect_time(plan),
+           "wall_time_s": time.perf_counter() - start, "rows": rows}
+    if (q := quantities_of(plan)) is not None:
+        doc["quantities"] = q
+    if block.labels:
+        doc["labels"] = dict(block.labels)
+    return doc
 
 
 def _git(*args: str) -> str | None:

@@ -18,6 +18,18 @@ the key and the fix).
         description: the 7 m start
         compare: large_initial_error        # a scenario name or path, run by nh-mj compare
         laws: [fu2018, kanayama]
+      - id: rate
+        description: the control rate, on the ideal plant
+        compare: fu2018_circle              # a compare grid: the compare at each point
+        axes: [{key: controller.rate, values: [1000.0, 20.0]}]   # combine: product or zip
+        labels: {controller.rate: "control rate (Hz)"}
+        laws: [fu2018, fu2018_torque]
+        set: {plant: ideal}
+      - id: lyap
+        description: (49) along the logged states
+        probe: lyapunov_49                  # nh_mj/studies/probes.py: its quantities
+        scenario: fu2018_circle
+        laws: [fu2018]
     claims:
       - id: k48
         text: kanayama converges from every initial heading at 48 V
@@ -25,6 +37,11 @@ the key and the fix).
         criterion: {metric: max_e, runs: [heading_48v], laws: [kanayama],
                     op: "<=", threshold: 3.0e-3}
         verdict: all                        # any, none, or "fraction >= 0.9"
+      - id: ahead
+        text: fu2018_torque's error is larger than fu2018's at every rate
+        source: ours
+        criterion: {metric: max_e, runs: [rate], laws: [fu2018_torque],
+                    against: fu2018, op: ">", threshold: 1.0}   # a ratio, same point
     short: {set: {duration: 2.0}}           # the reduced form (--short), for CI
 
 Paths (a compare's scenario, a sweep file, an inline sweep's base) are a shipped name or
@@ -87,7 +104,10 @@ class Criterion(SchemaModel):
     where: dict[str, Any] = Field(default_factory=dict,
                                   description="swept key path -> value: only those rows")
     op: Literal["<", "<=", ">", ">="]
-    threshold: float = Field(description="in the metric's unit")
+    threshold: float = Field(description="in the metric's unit (a ratio with against)")
+    against: str | None = Field(
+        None, description="a law: each row's value is divided by the value of this "
+        "law's row of the same block at the same swept values (a ratio, unitless)")
 
 
 class Claim(SchemaModel):
@@ -113,11 +133,12 @@ class Claim(SchemaModel):
 
 class BlockShort(SchemaModel):
     """A run block's reduced form (``--short``): a ``set`` applied after the study's
-    short ``set``, other laws, and axes that replace the sweep's axes of the same key."""
+    short ``set``, other laws, and axes that replace the block's (a sweep's or a
+    compare grid's) axes of the same key."""
 
     set: dict[str, Any] = Field(default_factory=dict)
     laws: list[str] | Literal["all"] | None = None
-    axes: list[Axis] | None = Field(None, description="sweep blocks only")
+    axes: list[Axis] | None = Field(None, description="sweep and compare-grid blocks")
 
 
 class StudyShort(SchemaModel):
@@ -129,14 +150,28 @@ class StudyShort(SchemaModel):
 
 
 class RunBlock(SchemaModel):
-    """Runs on one engine: ``compare`` (one scenario, each law) or ``sweep`` (a sweep
-    file or mapping, batched)."""
+    """Runs on one engine: ``compare`` (one scenario, each law; with ``axes``, at each
+    point of a grid of scenario fields), ``sweep`` (a sweep file or mapping, batched) or
+    ``probe`` (a measurement of :mod:`nh_mj.studies.probes` on ``scenario``, per law)."""
 
     id: Name
     description: str = Field(min_length=1, description="one line")
     compare: str | None = Field(None, description="a scenario: a shipped name or a path")
     sweep: str | dict[str, Any] | None = Field(
         None, description="a sweep file path, or the sweep's mapping inline")
+    probe: str | None = Field(None, description="a probe of nh_mj.studies.probes, run "
+                              "once per law on scenario")
+    scenario: str | None = Field(None, description="a probe block's scenario: a shipped "
+                                 "name or a path")
+    axes: list[Axis] | None = Field(None, description="a compare block's grid: each axis "
+                                    "a scenario key path and its values (values or "
+                                    "linspace); the compare runs at each point")
+    labels: dict[str, str] = Field(
+        default_factory=dict, description="swept key path -> its physical name and unit "
+        "on the page, e.g. {motors.L: \"L (H)\"}")
+    combine: Literal["product", "zip"] = Field(
+        "product", description="a compare grid's points: the product of the axes (the "
+        "last varies fastest), or zip (axes of one length, taken together)")
     laws: list[str] | Literal["all"] | None = Field(
         None, description="the laws (all: every registered one); a sweep block's become "
         "its controller.kind axis; required for compare")
@@ -147,14 +182,33 @@ class RunBlock(SchemaModel):
 
     @model_validator(mode="after")
     def _one_engine(self) -> RunBlock:
-        given = [k for k in ("compare", "sweep") if getattr(self, k) is not None]
+        given = [k for k in ("compare", "sweep", "probe") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ValueError(f"give exactly one of compare, sweep (got "
+            raise ValueError(f"give exactly one of compare, sweep, probe (got "
                              f"{', '.join(given) or 'none'})")
-        if self.compare is not None and self.laws is None:
-            raise ValueError("laws: is required with compare (a list, or all)")
-        if self.compare is not None and self.short.axes is not None:
-            raise ValueError("short.axes: only for sweep blocks")
+        if self.sweep is None and self.laws is None:
+            raise ValueError(f"laws: is required with {given[0]} (a list, or all)")
+        if self.probe is not None:
+            from nh_mj.studies.probes import PROBES
+
+            if self.probe not in PROBES:
+                raise ValueError(f"probe: unknown probe {self.probe!r}; known: "
+                                 f"{', '.join(PROBES)} (nh_mj/studies/probes.py)")
+            if self.scenario is None:
+                raise ValueError("scenario: is required with probe (a shipped name or a "
+                                 "path)")
+        elif self.scenario is not None:
+            raise ValueError("scenario: only for probe blocks (a compare block names its "
+                             "scenario in compare:)")
+        if self.compare is None and (self.axes is not None or self.combine != "product"):
+            raise ValueError("axes, combine: only for compare blocks (a sweep declares its "
+                             "own)")
+        if self.short.axes is not None and self.sweep is None and self.axes is None:
+            raise ValueError("short.axes: only for sweep blocks and compare grids")
+        for i, axis in enumerate(self.axes or []):
+            if axis.linspace is None and axis.values is None:
+                raise ValueError(f"axes[{i}]: a compare grid takes values or linspace, "
+                                 "not random draws")
         return self
 
 
@@ -169,11 +223,30 @@ class StudySpec(SchemaModel):
 
 @dataclass(frozen=True)
 class ComparePlan:
-    """A compare block, ready to run: the scenario, its text and its laws."""
+    """A compare block, ready to run: at each grid point (``points``: swept key → value;
+    one empty point without axes) its scenario and its text, and the laws."""
 
     block: RunBlock
+    points: tuple[dict[str, Any], ...]
+    scenarios: tuple[Scenario, ...]
+    sources: tuple[str, ...]
+    file: str
+    laws: tuple[str, ...]
+    set: dict[str, Any]
+
+    @property
+    def scenario(self) -> Scenario:
+        """The first point's scenario."""
+        return self.scenarios[0]
+
+
+@dataclass(frozen=True)
+class ProbePlan:
+    """A probe block, ready to run: the probe, its scenario and the laws."""
+
+    block: RunBlock
+    probe: str
     scenario: Scenario
-    source: str
     file: str
     laws: tuple[str, ...]
     set: dict[str, Any]
@@ -188,7 +261,7 @@ class SweepPlan:
     set: dict[str, Any]
 
 
-Plan = ComparePlan | SweepPlan
+Plan = ComparePlan | SweepPlan | ProbePlan
 
 
 @dataclass(frozen=True)
@@ -209,15 +282,42 @@ class Study:
         scenarios and sweeps as validated, the files they name read)."""
         blocks = []
         for p in self.plans(short):
-            if isinstance(p, ComparePlan):
+            if isinstance(p, ComparePlan) and p.block.axes is None:  # one scenario
                 blocks.append({"scenario": p.scenario.model_dump(mode="json"),
                                "laws": list(p.laws)})
+            elif isinstance(p, ComparePlan):
+                blocks.append({"scenarios": [sc.model_dump(mode="json")
+                                             for sc in p.scenarios],
+                               "points": list(p.points), "laws": list(p.laws)})
+            elif isinstance(p, ProbePlan):
+                blocks.append({"probe": p.probe, "laws": list(p.laws),
+                               "scenario": p.scenario.model_dump(mode="json")})
             else:
                 blocks.append({"sweep": p.sweep.spec.model_dump(mode="json"),
                                "base": p.sweep.base_data})
-        doc = {"spec": self.spec.model_dump(mode="json"), "short": short, "blocks": blocks}
+        doc = {"spec": _spec_dump(self.spec), "short": short, "blocks": blocks}
         return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()
                               ).hexdigest()
+
+
+_LATER_DEFAULTS = {"runs": {"probe": None, "scenario": None, "axes": None,
+                            "combine": "product", "labels": {}},
+                   "criterion": {"against": None}}
+"""Keys added to the format after its first studies, and their defaults: left out of
+the digest where they hold them, so a study written before them keeps its digest."""
+
+
+def _spec_dump(spec: StudySpec) -> dict[str, Any]:
+    doc = spec.model_dump(mode="json")
+    for block in doc["runs"]:
+        for key, default in _LATER_DEFAULTS["runs"].items():
+            if block.get(key, default) == default:
+                block.pop(key, None)
+    for claim in doc["claims"]:
+        for key, default in _LATER_DEFAULTS["criterion"].items():
+            if claim["criterion"].get(key, default) == default:
+                claim["criterion"].pop(key, None)
+    return doc
 
 
 def _laws(value: list[str] | str | None, file: str, where: str) -> tuple[str, ...] | None:
@@ -253,10 +353,30 @@ def _resolve_path(name: str, file: str) -> Path:
     return path
 
 
-def _compare_plan(block: RunBlock, i: int, file: str, changes: dict[str, Any],
-                  laws: tuple[str, ...]) -> ComparePlan:
-    where = f"runs[{i}].compare"
-    path = _resolve_path(block.compare or "", file)
+def _grid(axes: list[Axis], combine: str, file: str, where: str
+          ) -> tuple[dict[str, Any], ...]:
+    """A compare grid's points (key → value), in order: the product of the axes (the
+    last varies fastest) or their zip."""
+    import itertools
+
+    import numpy as np
+
+    keys = [a.key for a in axes]
+    if len(set(keys)) != len(keys):
+        raise StudyError(file, where, "an axis key is given twice")
+    values = [a.points(np.random.default_rng(0)) for a in axes]
+    if combine == "zip":
+        if len({len(v) for v in values}) > 1:
+            raise StudyError(file, where, "combine: zip needs axes of one length (got "
+                             f"{', '.join(str(len(v)) for v in values)})")
+        combos = list(zip(*values, strict=True))
+    else:
+        combos = list(itertools.product(*values))
+    return tuple(dict(zip(keys, c, strict=True)) for c in combos)
+
+
+def _scenario_data(name: str, file: str, where: str) -> tuple[dict[str, Any], Path]:
+    path = _resolve_path(name, file)
     try:
         data, _ = read_yaml(path)
     except ScenarioError as exc:
@@ -264,14 +384,51 @@ def _compare_plan(block: RunBlock, i: int, file: str, changes: dict[str, Any],
     if not isinstance(data, dict):
         raise StudyError(file, where, f"{path} is not a scenario mapping")
     data["plugins"] = [str((path.parent / p).resolve()) for p in data.get("plugins", [])]
+    return data, path
+
+
+def _parsed(data: dict[str, Any], changes: dict[str, Any], where: str) -> Scenario:
+    data = copy.deepcopy(data)
     for key, value in changes.items():
         set_key(data, parse_key(key), value)
     try:  # each law's own checks (Assumption 1, the LMI) are its compare row's
-        scenario = parse_scenario(data, f"{file} runs[{i}] ({path})", kinds=())
+        return parse_scenario(data, where, kinds=())
     except ScenarioError as exc:
         raise StudyError(exc.file, exc.path, exc.problem) from None
-    return ComparePlan(block, scenario, yaml.safe_dump(data, sort_keys=False), str(path),
-                       laws, changes)
+
+
+def _compare_plan(block: RunBlock, i: int, file: str, changes: dict[str, Any],
+                  laws: tuple[str, ...], axes: list[Axis] | None) -> ComparePlan:
+    data, path = _scenario_data(block.compare or "", file, f"runs[{i}].compare")
+    grid_axes = list(block.axes or [])
+    for axis in axes or []:
+        keys = [a.key for a in grid_axes]
+        if axis.key not in keys:
+            raise StudyError(file, f"runs[{i}].short.axes", f"{axis.key!r} is not an axis "
+                             f"of the block (its axes: {', '.join(keys)})")
+        grid_axes[keys.index(axis.key)] = axis
+    for j, axis in enumerate(grid_axes):
+        checked_key(axis.key, file, f"runs[{i}].axes[{j}].key", StudyError)
+    points = (_grid(grid_axes, block.combine, file, f"runs[{i}].axes") if grid_axes
+              else ({},))
+    scenarios, sources = [], []
+    for k, point in enumerate(points):
+        what = f"{file} runs[{i}] ({path})" + (f" point {k} ({point})" if point else "")
+        scenario = _parsed(data, {**changes, **point}, what)
+        full = copy.deepcopy(data)
+        for key, value in {**changes, **point}.items():
+            set_key(full, parse_key(key), value)
+        scenarios.append(scenario)
+        sources.append(yaml.safe_dump(full, sort_keys=False))
+    return ComparePlan(block, points, tuple(scenarios), tuple(sources), str(path), laws,
+                       changes)
+
+
+def _probe_plan(block: RunBlock, i: int, file: str, changes: dict[str, Any],
+                laws: tuple[str, ...]) -> ProbePlan:
+    data, path = _scenario_data(block.scenario or "", file, f"runs[{i}].scenario")
+    scenario = _parsed(data, changes, f"{file} runs[{i}] ({path})")
+    return ProbePlan(block, block.probe or "", scenario, str(path), laws, changes)
 
 
 def _sweep_plan(block: RunBlock, i: int, file: str, changes: dict[str, Any],
@@ -335,22 +492,37 @@ def _plans(spec: StudySpec, file: str, short: bool) -> tuple[Plan, ...]:
             axes = block.short.axes
         laws = _laws(laws_value, file, f"runs[{i}].laws")  # the short ones: checked already
         if block.compare is not None:
-            plans.append(_compare_plan(block, i, file, changes, laws or ()))
+            plans.append(_compare_plan(block, i, file, changes, laws or (), axes))
+        elif block.probe is not None:
+            plans.append(_probe_plan(block, i, file, changes, laws or ()))
         else:
             plans.append(_sweep_plan(block, i, file, changes, laws, axes))
     return tuple(plans)
 
 
 def plan_keys(plan: Plan) -> tuple[str, ...]:
-    """The swept keys of a block's rows (the law aside): none for a compare block."""
+    """The swept keys of a block's rows (the law aside): a compare grid's axes, none for
+    a compare of one scenario or a probe."""
     if isinstance(plan, ComparePlan):
+        return tuple(plan.points[0])
+    if isinstance(plan, ProbePlan):
         return ()
     return tuple(k for k in plan.sweep.keys if k != LAW_KEY)
+
+
+def block_metrics(spec: StudySpec, plan: Plan) -> tuple[str, ...]:
+    """The names a block's rows hold: the study's metrics, or a probe's quantities."""
+    if isinstance(plan, ProbePlan):
+        from nh_mj.studies.probes import PROBES
+
+        return tuple(q.name for q in PROBES[plan.probe].quantities)
+    return tuple(spec.metrics)
 
 
 def _check_claims(spec: StudySpec, file: str, plans: tuple[Plan, ...]) -> None:
     ids = [b.id for b in spec.runs]
     keys = {b.id: plan_keys(p) for b, p in zip(spec.runs, plans, strict=True)}
+    metrics_of = {b.id: block_metrics(spec, p) for b, p in zip(spec.runs, plans, strict=True)}
     seen: set[str] = set()
     for i, claim in enumerate(spec.claims):
         where = f"claims[{i}]"
@@ -358,14 +530,23 @@ def _check_claims(spec: StudySpec, file: str, plans: tuple[Plan, ...]) -> None:
             raise StudyError(file, f"{where}.id", f"{claim.id!r} is used twice")
         seen.add(claim.id)
         c = claim.criterion
-        if c.metric not in spec.metrics:
-            raise StudyError(file, f"{where}.criterion.metric", f"{c.metric!r} is not one "
-                             f"of the study's metrics ({', '.join(spec.metrics)}); add it "
-                             "to metrics:")
         for run in c.runs:
             if run not in ids:
                 raise StudyError(file, f"{where}.criterion.runs", f"no run block {run!r}; "
                                  f"the blocks: {', '.join(ids)}")
+        for run in c.runs:
+            names = metrics_of[run]
+            if c.metric in names:
+                continue
+            if names == tuple(spec.metrics):
+                raise StudyError(file, f"{where}.criterion.metric", f"{c.metric!r} is not "
+                                 f"one of the study's metrics ({', '.join(spec.metrics)}); "
+                                 "add it to metrics:")
+            raise StudyError(file, f"{where}.criterion.metric", f"{c.metric!r} is not one "
+                             f"of the quantities of run block {run!r}'s probe "
+                             f"({', '.join(names)})")
+        if c.against is not None:
+            _laws([c.against], file, f"{where}.criterion.against")
         _laws(c.laws, file, f"{where}.criterion.laws")
         for key in c.where:
             lacking = [r for r in c.runs if key not in keys[r]]

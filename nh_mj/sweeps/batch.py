@@ -241,8 +241,9 @@ class _Block:
         self.alive = np.ones(len(specs), bool)
         self.laws = [] if form else [_scalar_law(s.controller) for s in specs]
         # trailer headings each scalar law reads after the pose (none: all zero → falsy)
-        self.trailers = ([] if form or not any(s.controller.trailers for s in specs)
-                         else [s.controller.trailers for s in specs])
+        # (a law that is not a Controller, with only a step, reads none and has no problem)
+        towed = [getattr(s.controller, "trailers", 0) for s in specs]
+        self.trailers = [] if form or not any(towed) else towed
         self.problems: list[str | None] = [None] * len(specs)  # each scalar law's latest
         self.law = form([s.controller for s in specs]) if form else None
         if self.law is not None:
@@ -274,10 +275,15 @@ class _Block:
         self.uniform_end = bool(np.all(self.last_step == self.final_j))
 
     def why(self, i: int, reason: str) -> str:
-        """The stop ``reason`` of the alive robot i, with its scalar law's
-        :attr:`~nh_mj.core.controllers.base.Controller.problem` at this step (as the
-        runner's)."""
-        problem = None if self.vectorised else self.problems[self.local[i]]
+        """The stop ``reason`` of the alive robot i, with its law's problem at this step
+        (as the runner's): the scalar law's
+        :attr:`~nh_mj.core.controllers.base.Controller.problem`, or column i of the
+        vectorised form's ``problems`` if it has them."""
+        if self.vectorised:
+            problems = getattr(self.law, "problems", None)
+            problem = problems[i] if problems is not None else None
+        else:
+            problem = self.problems[self.local[i]]
         return reason + (f": {problem}" if problem else "")
 
     @property
@@ -551,7 +557,11 @@ class BatchRun:
             qv, current, omega = block.chain.measure(qv, current, omega, angles, block.local,
                                                      truth=truth[0])
         if block.vectorised:
-            V, sent, e = block.law.evaluate_batch(t, qv, current, omega)
+            # a law of the robot towing trailers reads their headings after qv's rows
+            towing = getattr(block.law, "trailers", 0)
+            seen = (np.vstack((qv, self.io.trailer_headings(self.qpos[rows], qv[2])[:towing]))
+                    if towing else qv)
+            V, sent, e = block.law.evaluate_batch(t, seen, current, omega)
         else:
             V, sent = np.empty((2, len(sims))), np.empty((2, len(sims)))
             e = np.empty((3, len(sims)))
@@ -565,7 +575,7 @@ class BatchRun:
                 V[:, i], sent[:, i], e[:, i] = block.laws[li](
                     t, pose, (v1, v2), tuple(cur_l[i]), tuple(om_l[i]))
                 # read now: robots of one resolved scenario share one (stateless) law
-                block.problems[li] = block.specs[li].controller.problem
+                block.problems[li] = getattr(block.specs[li].controller, "problem", None)
         if block.pose_seen:  # as the single run's record: the true pose and its error
             e = true_error(e, truth[0][:3], qv[:3])
             self.metrics.update_seen(rows, truth[0][:3], qv[:3])

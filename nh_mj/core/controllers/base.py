@@ -62,7 +62,14 @@ class ControllerConfigError(ValueError):
 class BatchLaw(Protocol):
     """A law's vectorised form: N controllers of one class as numpy columns, each robot
     computed as its scalar :meth:`Controller.step` would (to rounding; each form says
-    how close). Signals are (k, n) arrays, one robot per column."""
+    how close). Signals are (k, n) arrays, one robot per column.
+
+    Two optional attributes, for laws of a robot towing trailers and laws with a domain:
+    ``trailers`` (int, default 0), the number k of trailer headings θ1..θk (rad, θ = 0
+    facing +y) the form reads: the engine then passes qv (5 + k, n) = (x, y, θ, v1, v2,
+    θ1, ..., θk); ``problems`` (a list, one per column), why a robot's latest voltages are
+    not finite, or None, as :attr:`Controller.problem` (the engine adds it to the reason
+    the robot stopped)."""
 
     def __init__(self, controllers: Sequence[Controller]) -> None: ...
 
@@ -81,7 +88,8 @@ class BatchLaw(Protocol):
     def evaluate_batch(self, t: float, qv: np.ndarray, current: np.ndarray,
                        omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(V asked, V sent, e) at time t (s) of the measured qv (5, n) = (x, y, θ, v1,
-        v2), currents (2, n) (A) and motor-shaft speeds (2, n) (rad/s): (2, n), (2, n) in
+        v2) (then the trailers' headings, if the form has ``trailers``), currents (2, n)
+        (A) and motor-shaft speeds (2, n) (rad/s): (2, n), (2, n) in
         V, before the supply's clip, and (3, n) = q − qd (m, m, rad), as the scalar
         record's V, V_applied before the clip, and e."""
 
@@ -154,6 +162,8 @@ class Controller(ABC):
     diagnostics: ClassVar[tuple[Signal, ...]] = ()
     stateful: ClassVar[bool] = False
     Record: ClassVar[type]
+    band_quantity: ClassVar[str] = "θ̇d, the reference's heading rate (rad/s)"
+    """What the band of Assumption 1 (:meth:`heading_band`) bounds, for messages."""
     problem: str | None = None
     """Why the law's latest voltages are not finite (a state outside its domain), or None:
     the runners add it to the reason the run stopped."""

@@ -9,7 +9,7 @@ which is what a torque-level design does with a current-commanded actuator: it t
 L dI/dt as absent, so the current lags I* by the electrical time constant L/R. The paper's
 claim (its introduction and Remark 7) is that designing at the actuator level, with the
 L İ* term and the current loop of (48), is needed when L/R is not negligible;
-``tools/study_paper_claims.py`` measures the gap as L/R grows.
+``studies/paper_claims.yaml`` measures the gap as L/R grows (docs/paper-claims.md).
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@
 :class:`~nh_mj.core.trailer_law.TrailerLaw` (the n = k + 3 state chained form, the LMI gain
 of order n, backstepping through M̄(q) and C̄(q, q̇) to the currents and to V (48)) as a
 controller of the testbed, so that ``nh-mj run``, ``compare`` and ``sweep`` run it like any
-other law (docs/theory.md, "The n-state law for the tractor–trailer").
+other law (docs/theory.md, "The n-state law for the tractor–trailer"); sweeps run it
+vectorised (:class:`~nh_mj.core.fu2018_trailer_batch.FuTrailerBatch`, the same code on N
+robots at once).
 
 What it measures: q = (x0, y0, θ0, θ1, ..., θk), the tractor's pose (m, m, rad) then the
 trailers' headings (rad), θ = 0 facing +y (q̇0 = (−v sin θ0, v cos θ0, ω)); the kernel
@@ -26,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from nh_mj.core.controllers.base import Controller, ControllerConfigError, ControllerContext
+from nh_mj.core.fu2018_trailer_batch import FuTrailerBatch
 from nh_mj.core.lmi import LMIInfeasibleError, LMISolverError
 from nh_mj.core.reference import AssumptionError, Curve, HeadingBand
 from nh_mj.core.signals import Signal, clip, record_type, tracking_error
@@ -70,7 +73,9 @@ class FuTrailerController(Controller):
     summary = ("Fu et al. (2018) for the tractor towing 1 or 2 trailers: n-state chained "
                "form (n = 4, 5), LMI gain of order n, backstepping to currents and voltages")
     Options = TrailerLawOptions
+    band_quantity = "ẏ of the last trailer's axle, the chained x1 rate (m/s)"
     diagnostics = trailer_signals(1)  # an instance for k trailers has _record(k)
+    batch_form = FuTrailerBatch
 
     @classmethod
     def heading_band(cls, curve: Curve, options: TrailerLawOptions) -> HeadingBand:
