@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import functools
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 import yaml
 
+from nh_mj.core.metric_set import Records, expect_time, offline_values
 from nh_mj.io.scenario import SCENARIO_DIR, load_scenario, parse_scenario
 from nh_mj.run.evaluate import checks_of
 from nh_mj.run.loop import run_closed_loop
@@ -40,6 +43,32 @@ def test_shipped_scenario_meets_its_expect_bounds(name, record_property):
     for check in checks_of(scenario, steps):
         record_property(check.name, check.value)
         assert check.passed, f"{name}: {check.name} = {check.value:.3e} > {check.bound:.3e}"
+    # the published number (docs/studies/scenarios, the same run) reproduces: exactly on
+    # the machine that made it; on another CPU numpy's kernels differ by ulps, which the
+    # contracting loops keep far below 1e-6 of the error, and which may change the ideal
+    # plant's step sizes: an error at the integrator's tolerance (atol 1e-12) then moves
+    # by up to about ten times that
+    max_e = offline_values(Records.of(steps, "completed", expect_time(scenario)))["max_e"]
+    published = _published("scenarios", name, scenario.controller.kind)["max_e"]
+    assert max_e == pytest.approx(published, rel=1e-6, abs=1e-11)
+
+
+def _published(study: str, block: str, law: str) -> dict:
+    """The metrics of law ``law``'s row in block ``block`` of a committed study."""
+    doc = json.loads((SCENARIO_DIR.parent / "docs" / "studies" / study / "study.json")
+                     .read_text())
+    run = next(r for r in doc["runs"] if r["id"] == block)
+    return next(r for r in run["rows"] if r["law"] == law)["metrics"]
+
+
+def test_the_committed_scenarios_page_is_what_its_json_renders_to() -> None:
+    """docs/studies/scenarios: the page equals what its study.json renders to, and that
+    JSON was made from the committed study file and every scenario it reads."""
+    root = SCENARIO_DIR.parent
+    res = subprocess.run([sys.executable, "-m", "nh_mj.cli", "study", "studies/scenarios.yaml",
+                          "--check", "docs/studies/scenarios"], cwd=root, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
 
 
 def _paper(**changes):
@@ -123,8 +152,15 @@ def test_trailer_floor_is_the_contact_creep():
     speed = max(ref.sample(x).vd[0] for x in t[::40])
     creep = 0.99e-3 * speed * np.abs(ref.heading_rate(t)).max()
     assert floor == pytest.approx(creep * 1.2e-3 / (0.99e-3 * 2.0 * 1.0), rel=0.25)
-    doc = json.loads((SCENARIO_DIR.parent / "docs" / "studies" / "trailer" / "study.json")
-                     .read_text())
-    run = next(r for r in doc["runs"] if r["id"] == "with_trailer")
-    published = next(r for r in run["rows"] if r["law"] == "fu2018_trailer")["metrics"]
-    assert floor == pytest.approx(published["max_e"], rel=1e-6)
+    assert floor == pytest.approx(_published("trailer", "with_trailer", "fu2018_trailer")["max_e"],
+                                  rel=1e-6)
+
+
+def test_a_cross_law_number_reproduces():
+    """docs/studies/cross_law's far start with fu2018_bounded is large_initial_error's own
+    run (its block sets nothing else that moves the physics): its published max |e|
+    reproduces, to the tolerance of the shipped scenarios' numbers above."""
+    scenario, steps = _shipped("large_initial_error")
+    max_e = offline_values(Records.of(steps, "completed", expect_time(scenario)))["max_e"]
+    published = _published("cross_law", "far_start", "fu2018_bounded")["max_e"]
+    assert max_e == pytest.approx(published, rel=1e-6, abs=1e-11)

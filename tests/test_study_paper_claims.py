@@ -29,7 +29,6 @@ import copy
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -96,14 +95,12 @@ def test_the_committed_verdicts_follow_from_the_committed_rows(committed: dict) 
         assert claim["verdict"] in (HOLDS, FAILS), claim["id"]
 
 
-def test_short_form_end_to_end_within_a_minute_of_cpu(tmp_path: Path, capsys) -> None:
+def test_short_form_end_to_end(tmp_path: Path, capsys) -> None:
+    """CI's short form (its cost is a benchmark's business, not a test's)."""
     out = tmp_path / "page"
-    cpu = time.process_time()
     code = main(["study", str(STUDY), "--short", "--out", str(out),
                  "--runs", str(tmp_path / "runs")])
-    cpu = time.process_time() - cpu
     assert code == 0, capsys.readouterr().err
-    assert cpu < 45.0, f"the short form took {cpu:.1f} s of CPU"  # measured ≈ 15 s
     doc = json.loads((out / "study.json").read_text())
     assert doc["study"]["short"] is True
     assert all(b["rows"] for b in doc["runs"])
