@@ -69,7 +69,7 @@ claims:
                 threshold: 2.5e-4}
     prose: >-
       The bound is the scenario's: the contact-creep floor it predicts from the paper's
-      scenario (tests/test_trailer_run.py checks the prediction against the run) with
+      scenario (tests/test_scenarios.py checks the prediction against the run) with
       room. The worst error is {claims.train_tracks.value:.3g}.
   - id: unaware_worse
     text: "the robot's laws, unaware of the trailer, are at least 10 times further from the path"
