@@ -303,21 +303,35 @@ def test_placement_rolls_every_wheel_without_side_slip() -> None:
 
 def test_batch_rows_equal_the_single_runs() -> None:
     """Three robots on the one-trailer model in one batch (robot by robot, the laws'
-    scalar forms): the law of the train from two hitch angles, and kanayama (a robot's
-    law, unaware of the trailer) tracking the tractor's path; each equals its single
-    run bit for bit (the kernel is shared)."""
+    scalar forms, then the vectorised ones): the law of the train from two hitch angles,
+    and kanayama (a robot's law, unaware of the trailer) tracking the tractor's path.
+    Robot by robot each equals its single run bit for bit (the kernel is shared);
+    vectorised, to 1e-9 relative to max(1, |value|) (numpy may pick other SIMD kernels
+    for arrays of N robots than of one on another CPU: ulps, which the contracting loop
+    keeps at ulps, as tests/batch_twins.py's engine_agrees allows)."""
     scenarios = [_scenario(duration=1.0, **{"initial_state.hitch": [0.2]}),
                  _scenario(duration=1.0, **{"initial_state.hitch": [-0.4]}),
                  _scenario(duration=1.0, **{"controller.kind": "kanayama"})]
-    model, robots = robots_from_scenarios(scenarios)
-    result = run_batch(model, robots, vectorise=True)
-    for sc, r in zip(scenarios, result.robots, strict=True):
+    singles = []
+    for sc in scenarios:
         steps: list = []
         run_closed_loop(resolve(sc), steps.append)
-        assert r.status == "completed" and r.records == len(steps)
-        for name in ("q", "V", "V_applied", "I", "omega", "e"):
-            assert np.array_equal(getattr(r.last, name), getattr(steps[-1], name)), name
-        assert tuple(r.max_e[0]) == tuple(np.abs([s.e for s in steps]).max(axis=0))
+        singles.append(steps)
+    model, robots = robots_from_scenarios(scenarios)
+    for vectorise in (False, True):
+        result = run_batch(model, robots, vectorise=vectorise)
+        for steps, r in zip(singles, result.robots, strict=True):
+            assert r.status == "completed" and r.records == len(steps)
+            max_e = np.abs([s.e for s in steps]).max(axis=0)
+            pairs = [(getattr(r.last, name), getattr(steps[-1], name))
+                     for name in ("q", "V", "V_applied", "I", "omega", "e")]
+            pairs.append((r.max_e[0], max_e))
+            for got, want in pairs:
+                got, want = np.asarray(got, float), np.asarray(want, float)
+                if vectorise:
+                    assert np.all(np.abs(got - want) <= 1e-9 * np.maximum(1.0, np.abs(want)))
+                else:
+                    assert np.array_equal(got, want)
 
 
 def test_a_train_leaving_the_chained_domain_stops_as_diverged() -> None:

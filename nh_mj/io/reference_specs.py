@@ -167,9 +167,10 @@ class ChainedSineRef(ReferenceKind):
     of the robot's own laws. Heading convention: θ = 0 faces +y."""
 
     kind: Literal["chained_sine"]
-    d: tuple[Size] | tuple[Size, Size] = Field(
-        description="hitch-to-axle length of each trailer (m), 1 or 2 trailers: the "
-        "train whose chained coordinates these are (robot.model's, when it tows trailers)")
+    d: tuple[Size, ...] = Field(
+        min_length=1, max_length=2, description="hitch-to-axle length of each trailer (m), "
+        "1 or 2 trailers: the train whose chained coordinates these are (robot.model's, "
+        "when it tows trailers)")
     speed: Annotated[float, Field(gt=0.0, le=100.0)] = Field(
         description="u1d: the last axle's speed along +y (m/s), > 0 (the train drives "
         "forward); Assumption 1's d(t) for the trailer law")

@@ -108,8 +108,12 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
         return path, f"must be true or false, got {got!r}"
     if kind in _CONTAINERS:
         return path, f"must be {_CONTAINERS[kind]}, got {got!r}"
+    if kind == "too_short":
+        n = ctx.get("min_length")
+        return path, f"must have at least {n} item{'' if n == 1 else 's'}, got {got!r}"
     if kind == "too_long":
-        return path, f"must have {ctx.get('max_length')} items, got {got!r}"
+        n = ctx.get("max_length")
+        return path, f"must have at most {n} item{'' if n == 1 else 's'}, got {got!r}"
     if kind == "literal_error":
         hint = " (`nh-mj controllers` lists them)" if path == "controller.kind" else ""
         return path, f"must be {ctx.get('expected')}, got {got!r}{hint}"
