@@ -1,10 +1,9 @@
 # The paper's circle with the controller's back-EMF constant Ka 20 % too low. The paper's
-# law then leaves a steady error of 0.132 m (its current loop settles at ζ = K̃a ω / Λ);
+# law then leaves a steady error (its current loop settles at ζ = K̃a ω / Λ);
 # fu2018_adaptive estimates Ka (and, slowly, R) online with update laws from an extended
 # Lyapunov function (docs/beyond-the-paper.md). The circle's steady motor speeds excite
-# Ka. Measured (MuJoCo, 1 kHz): K̂a within 0.08 % of the true Ka at 20 s, max |e| 4.01e-3
-# after 5 s and 1.22e-3 over the last 5 s: the contact-creep floor of the exact model
-# (fu2018_circle.yaml).
+# Ka. Measured, beside the paper's law, and where K̂a and R̂ end:
+# docs/studies/beyond_the_paper/study.md (blocks ka_*, estimates_ka_*).
 description: "Paper's circle, controller Ka -20 %, adaptive Ka/R: no steady error"
 duration: 20.0
 reference: {kind: circle, radius: 2.0, rate: 1.0}

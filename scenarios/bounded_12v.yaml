@@ -1,20 +1,16 @@
 # The paper's scenario (fu2018_circle.yaml) under a 12 V supply and an 8 A driver current
 # limit, with the saturation-aware law fu2018_bounded (docs/beyond-the-paper.md). The
-# circle's back-EMF alone takes 11.25 V of the 12 V. The paper's law asks up to 886 V here,
-# is clipped, and is up to 6.9 m off after 5 s (supply_12v.yaml: the 3:1-gear
-# workaround). This law bounds what each level demands: its kinematic level keeps the
+# circle's back-EMF alone nearly fills the 12 V. The paper's law asks far more here and is
+# clipped (supply_12v.yaml: the 3:1-gear workaround). This law bounds what each level demands: its kinematic level keeps the
 # demanded wheel speeds within 98 % of what the supply can drive, the current command
 # within the back-EMF headroom and the limit, and it sends its voltage (48) held within
 # the window that keeps |V| ≤ supply and the next current within the limit. The record's
 # V is its ask, (48) before that window, which is not bounded (max_voltage would bound
 # it): the window is its own clip. What the law guarantees is the current: max_current is
 # the 8 A limit plus the window's one approximation (ω constant over a period; < 0.01 A,
-# tests/test_beyond_paper.py); the paper's law draws 11.1 A within 0.1 s.
-# Measured (MuJoCo, 1 kHz): max |e| 6.6e-2 after 5 s, 1.21e-3 after 8 s, 1.20e-3 after
-# 15 s; peak |I| 8.00 A; peak |V| applied 12.00 V, asked 19.65 V (the paper's law: 17.6 V
-# at its first step, 886 V at worst); the window acts at 189 of 20001 steps (0.94 %,
-# 0.189 s), all within the first 0.434 s (python tools/bounded_clamp.py;
-# tests/test_beyond_paper.py checks |V applied| ≤ 12 V and |I| at every step).
+# tests/test_beyond_paper.py). Measured, both laws, and how often the window acts:
+# docs/studies/beyond_the_paper/study.md (blocks bounded_12v, window_12v_8a);
+# tests/test_beyond_paper.py checks |V applied| ≤ 12 V and |I| at every step.
 description: "Paper's circle at 12 V / 8 A with the saturation-aware law: converges"
 duration: 20.0
 reference: {kind: circle, radius: 2.0, rate: 1.0}

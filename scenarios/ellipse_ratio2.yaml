@@ -2,11 +2,9 @@
 # 0.4-1.6 rad/s, so Assumption 1 needs T = 0.7 (D = 1), and the LMI (23) with W ⪰ I has
 # gains only up to α 0.27: lmi.alpha: auto (the default) designs at 0.5 with the fallback
 # W ⪰ μI, K = (−4.72, −11.28) (docs/theory.md §4). The robot starts at rest on the
-# reference point, facing π/2 away from the reference's heading. The paper's law (same
-# design) asks up to 1.8 kV from here and is still 5 m off after 8 s at the default 48 V
-# supply; fu2018_bounded converges (tests/test_beyond_paper.py sweeps ±π/4, ±π/2).
-# Measured (MuJoCo, 1 kHz): max |e| 1.3e-2 after 5 s, 1.38e-3 after 8 s; peak |I| 35.3 A
-# (no current limit set).
+# reference point, facing π/2 away from the reference's heading. fu2018_bounded converges;
+# the paper's law (same design) runs off from here. Measured over four headings:
+# docs/studies/beyond_the_paper/study.md (block ellipse_headings).
 description: "Ellipse 2 m x 1 m (heading rate 0.4-1.6 rad/s), π/2 heading error, bounded law"
 duration: 20.0
 reference: {kind: ellipse, a: 2.0, b: 1.0, rate: 0.8}

@@ -409,7 +409,7 @@ def test_bounded_12v_mujoco_stays_within_the_supply_and_converges():
     """Targets: |V| ≤ 12 V applied every step, |e| < 1e-2 after 15 s; the paper's law on the
     same scenario is 4.8-6.9 m off after 15 s (measured). What is applied is the law's ask
     clamped into its voltage window at every step, and the clamp acts at least once here
-    (its ask is recorded before it: tools/bounded_clamp.py measures how often and how far).
+    (its ask is recorded before it: the study beyond_the_paper measures how often and how far).
     |I| ≤ 8 A up to the window's one
     approximation, as on the ideal plant: (Ka/L)·max|ω̇|·Ts²/2 with ω̇ from MuJoCo's motor
     speeds. After 8 s, what is left is the contact creep's floor: the run equals the same

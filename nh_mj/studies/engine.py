@@ -7,7 +7,8 @@ how it was made.
 study.json::
 
     {"study": {file, description, prose, short, digest, metrics: [{name, unit, label,
-               meaning, window}]},
+               meaning, window}], figures (if any): [{id, run, metric, x, caption, log,
+               claim}]},
      "provenance": {git_revision, git_dirty, nh_mj, mujoco, numpy, python, machine,
                     processor, cpu_model, cpus, system, started, wall_time_s},
      "runs": [{id, kind (compare, sweep, "probe NAME"), description, prose, source (as
@@ -244,6 +245,8 @@ def run_study(study: Study, runs_dir: Path, *, short: bool = False, workers: int
             "metrics": [{"name": m, "unit": BY_NAME[m].unit, "label": BY_NAME[m].label,
                          "meaning": BY_NAME[m].meaning, "window": BY_NAME[m].window.text}
                         for m in spec.metrics]}
+    if spec.figures:
+        meta["figures"] = [f.model_dump(mode="json") for f in spec.figures]
     prov = {**provenance(), "started": started, "wall_time_s": time.perf_counter() - start}
     return {"study": meta, "provenance": prov, "runs": runs, "claims": claims}
 
@@ -254,9 +257,13 @@ def dumps(doc: dict[str, Any]) -> str:
 
 
 def write_study(doc: dict[str, Any], out_dir: Path) -> tuple[Path, Path]:
-    """Write study.json and the page rendered from it (study.md) into ``out_dir``."""
+    """Write study.json, the page rendered from it (study.md) and its figures into
+    ``out_dir``."""
+    from nh_mj.studies.figures import draw_figures
+
     out_dir.mkdir(parents=True, exist_ok=True)
     text = dumps(doc)
     (out_dir / STUDY_JSON).write_text(text)  # first: kept if the page cannot be made
     (out_dir / STUDY_MD).write_text(render(json.loads(text)))  # as --render and --check
+    draw_figures(json.loads(text), out_dir)
     return out_dir / STUDY_JSON, out_dir / STUDY_MD

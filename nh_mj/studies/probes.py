@@ -21,7 +21,13 @@ The probes:
 - ``lmi_design``: the LMI (23)'s gain K and its conditions (eig(A + BK), the H∞ norm
   of condition 2, the largest eigenvalue of (22));
 - ``derivative_order``: how far the kinematic (u*), dynamic (I*) and actuator (V)
-  levels move when the reference's u̇d or üd is shifted (Remark 8).
+  levels move when the reference's u̇d or üd is shifted (Remark 8);
+- ``bounded_design``: fu2018_bounded's constant bounds (wheel rim speed, heading and
+  speed corrections) and the region its kinematic loop is certified on;
+- ``voltage_window``: how often and how far fu2018_bounded's own voltage window and
+  current clamp act along one run;
+- ``adaptive_estimates``: where fu2018_adaptive's estimates K̂a, R̂ end, against the true
+  values, and how far R̂ still moves.
 
 Units: SI (m, rad, s, A, V, J, W); poses (x, y, θ) with θ = 0 facing +y (the paper's
 convention, as everywhere in nh_mj).
@@ -145,10 +151,9 @@ def lyapunov_49(scenario: Any, kind: str) -> dict[str, Value]:
     taken by the trapezoid (W); the margin is their sum, which (49) asks to be negative.
     Intervals that start with Vf < :data:`VF_FLOOR` · Vf(0) are left out (the reason is
     the constant's)."""
-    from nh_mj.core.controllers import REGISTRY
     from nh_mj.core.signals import signal_array
 
-    cls = REGISTRY.get(kind)
+    cls = _registered(kind)
     lyap = next((s for s in getattr(cls, "diagnostics", ()) if s.name == "lyapunov"), None)
     zeta = any(s.name == "zeta" for s in getattr(cls, "diagnostics", ()))
     if lyap is None or "Vf" not in (lyap.labels or ()) or not zeta:
@@ -389,6 +394,173 @@ def model_parameters(scenario: Any, kind: str) -> dict[str, Value]:
             "current_bandwidth": None if bw is None else float(bw), "tau_e": m.L / m.R}
 
 
+# ------------------------------------------------- fu2018_bounded: bounds and window
+
+BOUNDED_DESIGN_QUANTITIES = (
+    Quantity("wheel_speed_max", "m/s", "w: the wheel rim speed whose back-EMF takes (1 − "
+             "speed_margin) of the supply"),
+    Quantity("reference_need", "m/s", "the largest |v1d| + E|u1d| along one period of the "
+             "reference: the rim speed the reference itself needs (< w, else refused)"),
+    Quantity("heading_max", "rad/s", "Mω: the bound of the heading correction |ω*|"),
+    Quantity("speed_lo", "m/s", "the lower bound of the speed correction ν*"),
+    Quantity("speed_hi", "m/s", "the upper bound of ν* (how much faster than the reference "
+             "the robot may be asked to go)"),
+    Quantity("rho", "m", "ρ = r·min(hi, −lo) / max_t √(k P⁻¹ kᵀ), k = (K1, K2 + u1d(t)):"
+             " on {YᵀPY ≤ ρ²} the speed correction's argument stays in its linear zone (r "
+             "= linear_fraction), so the kinematic loop there is the paper's"),
+    Quantity("certified_radius", "m", "the radius of the largest ball |Y| ≤ r inside "
+             "{YᵀPY ≤ ρ²}: ρ / √λmax(P)"),
+)
+
+
+def bounded_design(scenario: Any, kind: str) -> dict[str, Value]:
+    """fu2018_bounded's bounds for ``scenario`` as the law builds them (its supply, its
+    reference over one period, :data:`_N_BOUND_SAMPLES` samples), and the certified region
+    of its kinematic loop, recomputed from the LMI's K and P. Nothing runs."""
+    setup = _setup(scenario, kind)
+    law = setup.controller
+    if not hasattr(law, "speed_hi"):
+        raise NotApplicable(f"{kind} has no bounded kinematic level (fu2018_bounded)")
+    curve, E = law.reference.curve, law.plant.robot.half_axle
+    samples = [curve.sample(curve.period * k / _N_BOUND_SAMPLES)
+               for k in range(_N_BOUND_SAMPLES + 1)]
+    P = np.array(law.design.P, dtype=float)
+    Pinv = np.linalg.inv(P)
+    K = np.asarray(law.design.K, dtype=float)
+    norm = max(float(np.sqrt(k @ Pinv @ k)) for k in
+               (np.array([K[0], K[1] + s.ud[0]]) for s in samples))
+    rho = law.options.linear_fraction * min(law.speed_hi, -law.speed_lo) / norm
+    return {"wheel_speed_max": law.wheel_speed_max,
+            "reference_need": max(abs(s.vd[0]) + E * abs(s.vd[1]) for s in samples),
+            "heading_max": law.heading_max, "speed_lo": law.speed_lo,
+            "speed_hi": law.speed_hi, "rho": rho,
+            "certified_radius": rho / math.sqrt(float(np.linalg.eigvalsh(P).max()))}
+
+
+_N_BOUND_SAMPLES = 1024
+"""Reference samples per period for ``bounded_design`` (the law's own count)."""
+
+WINDOW_QUANTITIES = (
+    Quantity("steps", "–", "control steps of the run"),
+    Quantity("window_steps", "–", "steps at which the law sends other than it asks "
+             "(V_applied ≠ V, either motor): its voltage window acts"),
+    Quantity("window_fraction", "–", "their fraction of the steps"),
+    Quantity("window_s", "s", "the time those steps hold their voltage (as clipped_s)"),
+    Quantity("first_s", "s", "the first time the window acts; null if never"),
+    Quantity("last_s", "s", "the last time it acts; null if never"),
+    Quantity("over_supply_steps", "–", "steps at which the ask |V| exceeds the supply "
+             "(either motor)"),
+    Quantity("peak_V_asked", "V", "the largest |V| asked ((48) for the clamped I*)"),
+    Quantity("peak_V_applied", "V", "the largest |V| sent"),
+    Quantity("peak_excess", "V", "peak |V| asked − supply (< 0: the ask stays inside)"),
+    Quantity("peak_move", "V", "the largest |V − V_applied|: how far the window moves the "
+             "ask (it also acts within the supply, for the current limit)"),
+    Quantity("I_clamp_steps", "–", "steps at which the dynamic level's clamp acts "
+             "(I* ≠ I* nominal, either motor)"),
+    Quantity("peak_I", "A", "the largest measured |I|"),
+    Quantity("current_limit", "A", "the law's current bound; null if none"),
+    Quantity("omega_drift_bound", "A", "(Ka/L)·max|ω̇|·Ts²/2: the largest current error "
+             "of the window's one approximation (ω constant over a period), max|ω̇| from "
+             "the logged motor speeds"),
+)
+
+
+def voltage_window(scenario: Any, kind: str) -> dict[str, Value]:
+    """How often and how far fu2018_bounded's voltage window (V_applied ≠ V) and its
+    current clamp (I* ≠ I* nominal) act along one closed-loop run of ``scenario``."""
+    from nh_mj.core.signals import signal_array
+
+    cls_signals = {s.name for s in getattr(_registered(kind), "diagnostics", ())}
+    if "I_star_nominal" not in cls_signals:
+        raise NotApplicable(f"{kind} has no voltage window and current clamp "
+                            "(fu2018_bounded)")
+    setup = _setup(scenario, kind)
+    steps, message = _run(setup)
+    values: dict[str, Value] = dict.fromkeys(q.name for q in WINDOW_QUANTITIES)
+    if len(steps) >= 2:
+        t = signal_array(steps, "t")
+        V, Va = signal_array(steps, "V"), signal_array(steps, "V_applied")
+        acts = np.any(Va != V, axis=1)
+        held = np.diff(t, append=t[-1])
+        when = t[acts]
+        clamped = np.any(signal_array(steps, "I_star")
+                         != signal_array(steps, "I_star_nominal"), axis=1)
+        omega = signal_array(steps, "omega")
+        ts = 1.0 / float(scenario.controller.rate)
+        motor = setup.true_params.motors[0]
+        supply = setup.supply
+        values.update(
+            steps=int(t.size), window_steps=int(acts.sum()),
+            window_fraction=float(acts.mean()), window_s=float(held[acts].sum()),
+            first_s=float(when[0]) if when.size else None,
+            last_s=float(when[-1]) if when.size else None,
+            over_supply_steps=int(np.any(np.abs(V) > supply, axis=1).sum()),
+            peak_V_asked=float(np.abs(V).max()), peak_V_applied=float(np.abs(Va).max()),
+            peak_excess=float(np.abs(V).max() - supply),
+            peak_move=float(np.abs(V - Va).max()), I_clamp_steps=int(clamped.sum()),
+            peak_I=float(np.abs(signal_array(steps, "I")).max()),
+            current_limit=setup.controller.current_bound,
+            omega_drift_bound=float(motor.Ka / motor.L
+                                    * np.abs(np.diff(omega, axis=0) / np.diff(t)[:, None]
+                                             ).max() * ts * ts / 2.0))
+    if message:
+        raise Diverged(message, values)
+    return values
+
+
+def _registered(kind: str) -> Any:
+    from nh_mj.core.controllers import REGISTRY
+
+    return REGISTRY.get(kind)
+
+
+# ------------------------------------------------- fu2018_adaptive: the estimates
+
+ADAPTIVE_QUANTITIES = (
+    Quantity("Ka_hat_ratio_1", "–", "K̂a/Ka of motor 1 at the last record (the true Ka "
+             "is the plant's)"),
+    Quantity("Ka_hat_ratio_2", "–", "K̂a/Ka of motor 2 at the last record"),
+    Quantity("Ka_hat_error", "–", "max_i |K̂a_i/Ka_i − 1| at the last record"),
+    Quantity("R_hat_1", "Ω", "R̂ of motor 1 at the last record"),
+    Quantity("R_hat_2", "Ω", "R̂ of motor 2 at the last record"),
+    Quantity("R_true", "Ω", "the plant's R (motor 1; both are equal)"),
+    Quantity("R_hat_error", "–", "max_i |R̂_i/R_i − 1| at the last record"),
+    Quantity("R_hat_moved_late", "Ω", "the largest change of R̂ (either motor) over the "
+             "last 10 s: how far it still moves"),
+    Quantity("tail_max_e", "m or rad", "max_i |e_i| at its largest over the last 5 s"),
+)
+
+
+def adaptive_estimates(scenario: Any, kind: str) -> dict[str, Value]:
+    """Where fu2018_adaptive's estimates end along one closed-loop run of ``scenario``,
+    against the plant's true Ka and R."""
+    from nh_mj.core.signals import signal_array
+
+    if "Ka_hat" not in {s.name for s in getattr(_registered(kind), "diagnostics", ())}:
+        raise NotApplicable(f"{kind} estimates no Ka, R (fu2018_adaptive)")
+    setup = _setup(scenario, kind)
+    steps, message = _run(setup)
+    values: dict[str, Value] = dict.fromkeys(q.name for q in ADAPTIVE_QUANTITIES)
+    if len(steps) >= 2:
+        t = signal_array(steps, "t")
+        ka, r = signal_array(steps, "Ka_hat"), signal_array(steps, "R_hat")
+        true = setup.true_params.motors
+        ka_ratio = ka[-1] / np.array([m.Ka for m in true])
+        r_ratio = r[-1] / np.array([m.R for m in true])
+        late = r[t >= t[-1] - 10.0]
+        emax = np.max(np.abs(signal_array(steps, "e")), axis=1)
+        values.update(
+            Ka_hat_ratio_1=float(ka_ratio[0]), Ka_hat_ratio_2=float(ka_ratio[1]),
+            Ka_hat_error=float(np.abs(ka_ratio - 1.0).max()),
+            R_hat_1=float(r[-1, 0]), R_hat_2=float(r[-1, 1]), R_true=true[0].R,
+            R_hat_error=float(np.abs(r_ratio - 1.0).max()),
+            R_hat_moved_late=float((late.max(axis=0) - late.min(axis=0)).max()),
+            tail_max_e=float(emax[t >= t[-1] - 5.0].max()))
+    if message:
+        raise Diverged(message, values)
+    return values
+
+
 PROBES: dict[str, Probe] = {p.name: p for p in (
     Probe("model_parameters", "the model's parameter values, supply and control rate",
           MODEL_QUANTITIES, model_parameters),
@@ -400,6 +572,12 @@ PROBES: dict[str, Probe] = {p.name: p for p in (
           lmi_design),
     Probe("derivative_order", "which level uses u̇d and üd (Remark 8)",
           DERIVATIVE_QUANTITIES, derivative_order),
+    Probe("bounded_design", "fu2018_bounded's bounds and its certified region",
+          BOUNDED_DESIGN_QUANTITIES, bounded_design),
+    Probe("voltage_window", "how often and how far fu2018_bounded's window and clamp act",
+          WINDOW_QUANTITIES, voltage_window),
+    Probe("adaptive_estimates", "where fu2018_adaptive's K̂a and R̂ end",
+          ADAPTIVE_QUANTITIES, adaptive_estimates),
 )}
 """Every probe, by name."""
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from nh_mj.studies import template
+from nh_mj.studies.figures import draw_figures, figure_file
 
 STUDY_JSON, STUDY_MD = "study.json", "study.md"
 
@@ -123,9 +124,9 @@ def _probe_block(block: Mapping[str, Any], ctx: Mapping[str, Any]) -> list[str]:
 
 
 def _block(block: Mapping[str, Any], metrics: list[Mapping[str, Any]],
-           ctx: Mapping[str, Any]) -> list[str]:
+           ctx: Mapping[str, Any], figures: list[Mapping[str, Any]]) -> list[str]:
     if "quantities" in block:
-        return _probe_block(block, ctx)
+        return _probe_block(block, ctx) + _figures(block, figures)
     labels = block.get("labels") or {}
     lines = [f"### `{block['id']}`: {block['description']}", ""]
     source = "an inline sweep" if block["source"] == "inline" else f"`{block['source']}`"
@@ -162,7 +163,16 @@ def _block(block: Mapping[str, Any], metrics: list[Mapping[str, Any]],
                               cells)]
     notes = [f"- {r['law']}{' at ' + _point(r['point']) if r['point'] else ''}: "
              f"{r['status']}: {r['message']}" for r in rows if r["message"]]
-    return lines + (["", *notes] if notes else []) + [""]
+    return lines + (["", *notes] if notes else []) + [""] + _figures(block, figures)
+
+
+def _figures(block: Mapping[str, Any], figures: list[Mapping[str, Any]]) -> list[str]:
+    lines = []
+    for f in figures:
+        if f["run"] == block["id"]:
+            lines += [f"![{f['caption']}]({figure_file(f)})", "",
+                      f"*Figure `{f['id']}`*: {f['caption']}", ""]
+    return lines
 
 
 def render(doc: Mapping[str, Any]) -> str:
@@ -195,7 +205,7 @@ def render(doc: Mapping[str, Any]) -> str:
             lines.append(f"Rows that did not pass ({len(c['failing'])}): {_failing(c)}.")
     lines += ["", "## Runs", ""]
     for block in doc["runs"]:
-        lines += _block(block, metrics, ctx)
+        lines += _block(block, metrics, ctx, study.get("figures") or [])
     lines += ["## Metrics", "", *_table(
         ["name", "unit", "window", "meaning"],
         [[f"`{m['name']}`", m["unit"], m["window"], m["meaning"]] for m in metrics])]
@@ -203,9 +213,11 @@ def render(doc: Mapping[str, Any]) -> str:
 
 
 def render_dir(folder: Path) -> Path:
-    """Re-render ``folder/study.md`` from ``folder/study.json``; the page's path."""
-    page = render(json.loads((folder / STUDY_JSON).read_text()))
-    (folder / STUDY_MD).write_text(page)
+    """Re-render ``folder/study.md`` and its figures from ``folder/study.json``; the
+    page's path."""
+    doc = json.loads((folder / STUDY_JSON).read_text())
+    (folder / STUDY_MD).write_text(render(doc))
+    draw_figures(doc, folder)
     return folder / STUDY_MD
 
 
@@ -222,6 +234,11 @@ def check(folder: Path, digest_of: Callable[[bool], str] | None = None) -> list[
     if render(doc) != page:
         problems.append(f"{folder / STUDY_MD} differs from what {STUDY_JSON} renders to "
                         "(edited by hand? `--render` rewrites it)")
+    missing = [figure_file(f) for f in doc["study"].get("figures") or []
+               if not (folder / figure_file(f)).is_file()]
+    if missing:
+        problems.append(f"{folder}: the page links {', '.join(missing)}, which "
+                        "is missing (`--render` draws it)")
     if digest_of is not None and doc["study"]["digest"] != digest_of(doc["study"]["short"]):
         problems.append(f"{folder / STUDY_JSON} was made from another version of the study "
                         "or of the files it reads; rerun it")

@@ -212,12 +212,28 @@ class RunBlock(SchemaModel):
         return self
 
 
+class Figure(SchemaModel):
+    """A figure of the page (:mod:`nh_mj.studies.figures`): ``metric`` of run block
+    ``run`` against its swept key ``x``, one line per law."""
+
+    id: Name
+    run: Name = Field(description="the run block plotted: a sweep or a compare grid")
+    metric: str = Field(description="one of the block's metrics (a probe's quantities)")
+    x: str | None = Field(None, description="the swept key on the x axis; default: the "
+                          "block's only swept key")
+    caption: str = Field(min_length=1, description="one line under the figure")
+    log: bool = Field(True, description="a logarithmic y axis (where every value is > 0)")
+    claim: Name | None = Field(None, description="a claim on this metric: its threshold "
+                               "is drawn")
+
+
 class StudySpec(SchemaModel):
     description: str = Field(min_length=1, description="one line: the page's title")
     prose: str = Field("", description="the page's introduction; numbers as placeholders")
     metrics: list[str] = Field(min_length=1, description="declared metric names read")
     runs: list[RunBlock] = Field(min_length=1)
     claims: list[Claim] = Field(default_factory=list)
+    figures: list[Figure] = Field(default_factory=list)
     short: StudyShort = StudyShort()
 
 
@@ -302,13 +318,16 @@ class Study:
 
 _LATER_DEFAULTS = {"runs": {"probe": None, "scenario": None, "axes": None,
                             "combine": "product", "labels": {}},
-                   "criterion": {"against": None}}
+                   "criterion": {"against": None}, "study": {"figures": []}}
 """Keys added to the format after its first studies, and their defaults: left out of
 the digest where they hold them, so a study written before them keeps its digest."""
 
 
 def _spec_dump(spec: StudySpec) -> dict[str, Any]:
     doc = spec.model_dump(mode="json")
+    for key, default in _LATER_DEFAULTS["study"].items():
+        if doc.get(key, default) == default:
+            doc.pop(key, None)
     for block in doc["runs"]:
         for key, default in _LATER_DEFAULTS["runs"].items():
             if block.get(key, default) == default:
@@ -556,6 +575,44 @@ def _check_claims(spec: StudySpec, file: str, plans: tuple[Plan, ...]) -> None:
                                  f"{', '.join(keys[lacking[0]]) or 'none'})")
 
 
+def _check_figures(spec: StudySpec, file: str, plans: tuple[Plan, ...]) -> None:
+    blocks = {b.id: p for b, p in zip(spec.runs, plans, strict=True)}
+    claims = {c.id: c for c in spec.claims}
+    seen: set[str] = set()
+    for i, fig in enumerate(spec.figures):
+        where = f"figures[{i}]"
+        if fig.id in seen:
+            raise StudyError(file, f"{where}.id", f"{fig.id!r} is used twice")
+        seen.add(fig.id)
+        if fig.run not in blocks:
+            raise StudyError(file, f"{where}.run", f"no run block {fig.run!r}; the blocks: "
+                             f"{', '.join(blocks)}")
+        plan = blocks[fig.run]
+        keys = plan_keys(plan)
+        if not keys:
+            raise StudyError(file, f"{where}.run", f"run block {fig.run!r} sweeps no key: "
+                             "plot a sweep or a compare grid")
+        if fig.x is None and len(keys) > 1:
+            raise StudyError(file, f"{where}.x", f"run block {fig.run!r} sweeps "
+                             f"{', '.join(keys)}: name the one on the x axis")
+        if fig.x is not None and fig.x not in keys:
+            raise StudyError(file, f"{where}.x", f"run block {fig.run!r} does not sweep "
+                             f"{fig.x!r} (its keys: {', '.join(keys)})")
+        names = block_metrics(spec, plan)
+        if fig.metric not in names:
+            raise StudyError(file, f"{where}.metric", f"{fig.metric!r} is not one of run "
+                             f"block {fig.run!r}'s metrics ({', '.join(names)})")
+        if fig.claim is not None:
+            claim = claims.get(fig.claim)
+            if claim is None:
+                raise StudyError(file, f"{where}.claim", f"no claim {fig.claim!r}")
+            if claim.criterion.metric != fig.metric or claim.criterion.against is not None:
+                raise StudyError(file, f"{where}.claim", f"claim {fig.claim!r} does not "
+                                 f"bound {fig.metric} itself (its criterion: "
+                                 f"{claim.criterion.metric}"
+                                 f"{' as a ratio' if claim.criterion.against else ''})")
+
+
 def _check_prose(spec: StudySpec, file: str) -> None:
     from nh_mj.studies.claims import CLAIM_FIELDS
     from nh_mj.studies.engine import PROVENANCE_FIELDS, RUN_FIELDS, STUDY_FIELDS
@@ -613,6 +670,7 @@ def parse_study(data: Any, file: str) -> Study:
     full = _plans(spec, file, short=False)
     short = _plans(spec, file, short=True)
     _check_claims(spec, file, full)
+    _check_figures(spec, file, full)
     _check_prose(spec, file)
     return Study(spec, file, full, short)
 

@@ -29,7 +29,8 @@ limit (not by clipping the paper's output):
    :meth:`~FuBoundedController.evaluate` returns (48) as the law's ask (the record's V)
    and the windowed voltage as what it sends (V_applied): the window is recorded as
    clipping, and how often and how far it acts is measured, not assumed
-   (tools/bounded_clamp.py).
+   (the probe ``voltage_window`` of :mod:`nh_mj.studies.probes`,
+   studies/beyond_the_paper.yaml).
 
 The chained coordinates are taken about ``origin`` (default: the reference's centroid):
 the chained form, and the paper's law with it, is not translation invariant.

@@ -1,0 +1,108 @@
+"""A study's figures, drawn from study.json alone (like its page).
+
+A figure (``figures:`` in the study file) plots one metric (or probe quantity) of one run
+block against one of its swept keys: one line per law (per law and value of the block's
+other swept keys, if it has more). A run that did not complete is drawn as a marker at
+the top edge, with its status in the legend; a claim's threshold, if the figure names the
+claim, as a dashed line. Axes carry physical names and units: the block's ``labels``,
+else :func:`nh_mj.io.axis_labels.axis_label`, and the metric's label and unit.
+
+The files are ``figures/<id>.png`` beside study.md. They are made by ``nh-mj study`` and
+``--render``; ``--check`` checks that each one the page links exists (their pixels depend
+on the fonts and the matplotlib of the machine, the page's text does not).
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+FIGURE_DIR = "figures"
+
+_STATUS_MARKERS = {"diverged": ("x", "tab:red"), "refused": ("s", "0.5")}
+
+
+def figure_file(figure: Mapping[str, Any]) -> str:
+    """The figure's path, relative to the page."""
+    return f"{FIGURE_DIR}/{figure['id']}.png"
+
+
+def x_key(figure: Mapping[str, Any], block: Mapping[str, Any]) -> str:
+    """The swept key a figure plots against: its ``x``, else the block's only key."""
+    return figure.get("x") or block["keys"][0]
+
+
+def _y_label(name: str, doc: Mapping[str, Any], block: Mapping[str, Any]) -> str:
+    for m in doc["study"]["metrics"]:
+        if m["name"] == name:
+            return f"{m['label']} ({m['unit']}), {m['window']}"
+    for q in block.get("quantities", []):
+        if q["name"] == name:
+            return f"{name} ({q['unit']})"
+    return name
+
+
+def _x_label(key: str, block: Mapping[str, Any]) -> str:
+    from nh_mj.io.axis_labels import axis_label
+
+    return (block.get("labels") or {}).get(key) or axis_label(key)
+
+
+def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    block = next(b for b in doc["runs"] if b["id"] == figure["run"])
+    key, metric = x_key(figure, block), figure["metric"]
+    others = [k for k in block["keys"] if k != key]
+    series: dict[str, list[tuple[Any, Any]]] = {}
+    stopped: dict[str, list[Any]] = {}
+    for row in block["rows"]:
+        name = ", ".join([row["law"], *(f"{_x_label(k, block)} = {row['point'][k]:.3g}"
+                                        if isinstance(row["point"][k], float)
+                                        else f"{k} = {row['point'][k]}" for k in others)])
+        x = row["point"][key]
+        if row["status"] == "completed" and row["metrics"][metric] is not None:
+            series.setdefault(name, []).append((x, row["metrics"][metric]))
+        elif row["status"] != "completed":
+            stopped.setdefault(row["status"], []).append(x)
+    fig, ax = plt.subplots(figsize=(9.0, 4.6), layout="constrained")
+    for name, points in series.items():
+        points.sort(key=lambda p: p[0])
+        ax.plot([p[0] for p in points], [p[1] for p in points], marker="o", ms=4,
+                label=name)
+    if figure.get("log", True) and all(v > 0 for pts in series.values() for _, v in pts):
+        ax.set_yscale("log")
+    edge = ax.get_xaxis_transform()  # x in data, y in axes fraction
+    for status, xs in stopped.items():
+        marker, colour = _STATUS_MARKERS.get(status, ("x", "black"))
+        ax.scatter(xs, [0.97] * len(xs), marker=marker, c=colour, s=36, transform=edge,
+                   label=f"{status} (drawn at the top edge; {len(xs)} runs)", zorder=3)
+    if figure.get("claim"):
+        claim = next(c for c in doc["claims"] if c["id"] == figure["claim"])
+        crit = claim["criterion"]
+        ax.axhline(crit["threshold"], ls="--", c="0.3", lw=1,
+                   label=f"claim {claim['id']}: {crit['metric']} {crit['op']} "
+                   f"{crit['threshold']:.3g} ({claim['verdict']})")
+    ax.set(xlabel=_x_label(key, block), ylabel=_y_label(metric, doc, block))
+    ax.set_title(textwrap.fill(f"{block['id']}: {block['description']}", 90), fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.legend(loc="outside lower center", ncol=2, fontsize=7)
+    fig.savefig(path, dpi=100, metadata={"Software": None})
+    plt.close(fig)
+
+
+def draw_figures(doc: Mapping[str, Any], folder: Path) -> list[Path]:
+    """Draw every figure of a study.json document into ``folder/figures/``; their paths."""
+    figures = doc["study"].get("figures") or []
+    paths = []
+    for figure in figures:
+        path = folder / figure_file(figure)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _draw(figure, doc, path)
+        paths.append(path)
+    return paths
