@@ -80,13 +80,21 @@ def _measured(claim: Mapping[str, Any], units: Mapping[str, str]) -> str:
     return text
 
 
+TABLE_ROWS = 100
+"""A block of several swept keys is shown one row per run up to this many runs."""
+FAILING_SHOWN = 24
+"""The rows that did not pass listed under a claim; study.json holds every one."""
+
+
 def _failing(claim: Mapping[str, Any]) -> str:
     parts = []
-    for f in claim["failing"]:
+    for f in claim["failing"][:FAILING_SHOWN]:
         where = f" at {_point(f['point'])}" if f["point"] else ""
         state = "" if f["status"] == "completed" else f", {f['status']}"
         parts.append(f"{f['run']} {f['law']}{where} ({_num(f['value'])}{state})")
-    return "; ".join(parts)
+    more = len(claim["failing"]) - FAILING_SHOWN
+    return "; ".join(parts) + (f"; and {more} more (study.json lists every one)"
+                               if more > 0 else "")
 
 
 def _provenance(p: Mapping[str, Any], doc_file: str) -> str:
@@ -123,6 +131,27 @@ def _probe_block(block: Mapping[str, Any], ctx: Mapping[str, Any]) -> list[str]:
     return lines + (["", *notes] if notes else []) + [""]
 
 
+def _tally(block: Mapping[str, Any]) -> list[str]:
+    """Per law, how its runs ended (and how many the supply or the law's own bound
+    clipped, where clipped_s is read), for a block of several runs per law."""
+    by: dict[str, list[Mapping[str, Any]]] = {}
+    for r in block["rows"]:
+        by.setdefault(r["law"], []).append(r)
+    if all(len(rows) < 2 for rows in by.values()):
+        return []
+    parts = []
+    for law, rows in by.items():
+        counts: dict[str, int] = {}
+        for r in rows:
+            counts[r["status"]] = counts.get(r["status"], 0) + 1
+        text = ", ".join(f"{n} {status}" for status, n in counts.items())
+        if all("clipped_s" in r["metrics"] for r in rows):
+            clipped = sum(1 for r in rows if (r["metrics"]["clipped_s"] or 0.0) > 0.0)
+            text += f"; {clipped} clipped (clipped_s > 0)"
+        parts.append(f"{law} {len(rows)} runs: {text}")
+    return ["", "How the runs ended: " + "; ".join(parts) + "."]
+
+
 def _block(block: Mapping[str, Any], metrics: list[Mapping[str, Any]],
            ctx: Mapping[str, Any], figures: list[Mapping[str, Any]]) -> list[str]:
     if "quantities" in block:
@@ -138,6 +167,7 @@ def _block(block: Mapping[str, Any], metrics: list[Mapping[str, Any]],
                  + (f"; set {changes}" if changes else "")
                  + (f"; errors over t ≥ {_num(after)} s" if after is not None else "")
                  + f"; {_num(block['wall_time_s'])} s.")
+    lines += _tally(block)
     if block["prose"]:
         lines += ["", template.fill(block["prose"], ctx)]
     rows, keys = block["rows"], block["keys"]
@@ -155,6 +185,10 @@ def _block(block: Mapping[str, Any], metrics: list[Mapping[str, Any]],
                     _num(v) if r["status"] == "completed" else f"{r['status']} ({_num(v)})")
             lines += _table(["law", *(_num(v) for v in values)],
                             [[law, *(g.get(v, "") for v in values)] for law, g in grid.items()])
+    elif len(rows) > TABLE_ROWS:
+        lines += ["", f"{len(rows)} runs over {', '.join(f'`{k}`' for k in keys)}: too "
+                  "many for a table here; study.json holds every row (and a sweep's "
+                  "results.parquet every column)."]
     else:
         names = [m["name"] for m in metrics]
         cells = [[r["law"], *(_num(r["point"][k]) for k in keys), r["status"],

@@ -5,11 +5,15 @@ The error drawn is the declared metric ``max_e`` (:mod:`nh_mj.core.metric_set`: 
 
 - Two or more numeric grid axes: a map over the last two (e.g. the region of attraction
   over the initial x and y), colour log10 of the error, converged runs marked,
-  one panel per value of the other grid axes.
+  one panel per value of the other grid axes; over the initial x0, y0 the reference path
+  is drawn on it.
 - One numeric grid axis: the median error along it with the spread (min to max)
   of the runs at each value.
 - Random draws: histograms of the error, and the success rate with its 95 %
   Wilson confidence interval.
+
+Axes carry physical names and units (:func:`nh_mj.io.axis_labels.axis_label`), and every
+marker has a legend entry.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from nh_mj.core.metric_set import BY_NAME
+from nh_mj.io.axis_labels import axis_label
 from nh_mj.io.sweep_spec import Sweep
 
 RESULTS, SUMMARY = "results.parquet", "summary.json"
@@ -96,7 +101,7 @@ def pictures(sweep: Sweep, table: pd.DataFrame, out_dir: Path) -> list[Path]:
     paths: list[Path] = []
     if len(grid) >= 2:
         paths.append(_map(table, grid[-2], grid[-1], grid[:-2], sweep.spec.description,
-                          out_dir / "map.png"))
+                          out_dir / "map.png", _reference_path(sweep, grid[-2], grid[-1])))
     elif len(grid) == 1:
         paths.append(_curve(table, grid[0], sweep.spec.description, out_dir / "curve.png"))
     if random or not grid:
@@ -105,19 +110,33 @@ def pictures(sweep: Sweep, table: pd.DataFrame, out_dir: Path) -> list[Path]:
     return paths
 
 
+_POSITION = ("initial_state.pose[0]", "initial_state.pose[1]")
+_PATH_SAMPLES = 400
+
+
+def _reference_path(sweep: Sweep, kx: str, ky: str) -> np.ndarray | None:
+    """The base scenario's reference path (x, y in m) over one period (a line: the run), where the
+    map is over the initial position; None otherwise (or where the reference varies)."""
+    if (kx, ky) != _POSITION or any(a.key.startswith("reference.") for a in sweep.spec.axes):
+        return None
+    from nh_mj.core.reference import Line
+    from nh_mj.io.reference_specs import curve_of
+
+    scenario = sweep.scenario(0)
+    curve = curve_of(scenario.reference)
+    span = scenario.duration if isinstance(curve, Line) else curve.period  # one lap
+    return np.array([curve.sample(t).qd[:2]
+                     for t in np.linspace(0.0, span, _PATH_SAMPLES)])
+
+
 def _error(table: pd.DataFrame) -> np.ndarray:
     e = table[_ERROR.name].to_numpy(dtype=float, na_value=np.nan)
     e = np.where(table["status"].to_numpy() == "completed", e, np.nan)
     return np.log10(np.maximum(e, _FLOOR))
 
 
-def _short(key: str) -> str:
-    """A column name short enough for a panel title: the last part of its key path."""
-    return key.rsplit(".", 1)[-1]
-
-
 def _map(table: pd.DataFrame, kx: str, ky: str, others: list[str], title: str,
-         path: Path) -> Path:
+         path: Path, reference: np.ndarray | None = None) -> Path:
     by = [*others, "controller"]
     groups = list(table.groupby(by, sort=True))
     cols = min(3, math.ceil(math.sqrt(len(groups))))
@@ -127,17 +146,23 @@ def _map(table: pd.DataFrame, kx: str, ky: str, others: list[str], title: str,
     for ax, (key, g) in zip(axs.flat, groups, strict=False):
         err = _error(g)
         sc = ax.scatter(g[kx], g[ky], c=err, cmap="viridis", vmin=math.log10(_FLOOR),
-                        vmax=1.0, s=30, marker="s", linewidths=0)
+                        vmax=1.0, s=30, marker="s", linewidths=0,
+                        label="a start (colour: log10 of its error; completed runs)")
+        if reference is not None:
+            ax.plot(reference[:, 0], reference[:, 1], c="tab:orange", lw=1.2,
+                    label="the reference path (x, y)")
+            ax.plot(*reference[0], marker="o", c="tab:orange", ls="none", ms=6,
+                    label="the reference at t = 0")
         div = g["status"].to_numpy() == "diverged"
         ax.scatter(g[kx][div], g[ky][div], marker="x", c="red", s=24, label="diverged")
         conv = g["converged"].fillna(False).to_numpy(dtype=bool)  # NA: not judged
         ax.scatter(g[kx][conv], g[ky][conv], marker="o", facecolors="none",
                    edgecolors="white", s=12, linewidths=0.8, label="converged")
         values = key if isinstance(key, tuple) else (key,)
-        label = ", ".join(f"{_short(k)} = {v:.3g}" if isinstance(v, float) else f"{v}"
+        label = ", ".join(f"{axis_label(k)} = {v:.3g}" if isinstance(v, float) else f"{v}"
                           for k, v in zip(by, values, strict=True))
         judged = int(g["converged"].notna().sum())
-        ax.set(xlabel=kx, ylabel=ky, aspect="equal",
+        ax.set(xlabel=axis_label(kx), ylabel=axis_label(ky), aspect="equal",
                title=f"{label}: converged {conv.sum()} / {judged}" if judged
                else f"{label}: convergence {NOT_JUDGED}")
         ax.title.set_fontsize(9)
@@ -147,7 +172,7 @@ def _map(table: pd.DataFrame, kx: str, ky: str, others: list[str], title: str,
     fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=8,
                facecolor="0.55")
     fig.colorbar(sc, ax=axs, shrink=0.8,
-                 label=f"log10 {_ERROR_LABEL} (completed runs)")
+                 label=f"log10 {_ERROR.name} ({_ERROR.unit}), {_ERROR.window.text}")
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -166,7 +191,7 @@ def _curve(table: pd.DataFrame, key: str, title: str, path: Path) -> Path:
         if spread:
             ax.fill_between(stats.index, stats["min"], stats["max"], alpha=0.2,
                             color=line.get_color())
-    ax.set(xlabel=key, ylabel=f"{_ERROR_LABEL} (diverged: gap)", title=title)
+    ax.set(xlabel=axis_label(key), ylabel=f"{_ERROR_LABEL} (diverged: gap)", title=title)
     ax.grid(True, alpha=0.3)
     fig.legend(loc="outside right upper", fontsize=8)
     fig.savefig(path, dpi=110)
@@ -193,7 +218,7 @@ def _histograms(table: pd.DataFrame, keys: list[str], title: str, path: Path) ->
     for ax, key in zip(list(axs.flat)[1:n], keys, strict=True):
         for kind, g in table.groupby("controller", sort=True):
             ax.scatter(g[key], 10.0 ** _error(g), s=6, alpha=0.6, label=kind)
-        ax.set(xlabel=key, ylabel=_ERROR.name, yscale="log")
+        ax.set(xlabel=axis_label(key), ylabel=f"{_ERROR.name} ({_ERROR.unit})", yscale="log")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
