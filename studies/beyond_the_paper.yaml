@@ -50,6 +50,7 @@ runs:
     description: "the 2 m × 1 m ellipse (heading rate 0.4-1.6 rad/s) from four initial heading errors, 48 V, the LMI's α auto for both laws, 12 s"
     sweep:
       base: ../scenarios/ellipse_ratio2.yaml
+      exact: true
       set: {duration: 12.0, controller.fu2018.lmi.alpha: auto}
       axes: [{key: "initial_state.pose[2]", values: [-1.5707963267948966, -0.7853981633974483, 0.7853981633974483, 1.5707963267948966]}]
     laws: [fu2018, fu2018_bounded]
@@ -60,6 +61,7 @@ runs:
     description: "the large initial error over the reference's rate and the initial heading (circle r = 3 m about (4, −1), robot at the origin, 10 A, abort at 30 m), judged over t ≥ 15 s"
     sweep:
       base: ../scenarios/large_initial_error.yaml
+      exact: true
       set: {expect.abort_error: 30.0, expect.max_error: [{after: 15.0, max: 4.0e-3}]}
       axes:
         - {key: reference.rate, values: [0.5, 1.0, 1.5]}
@@ -69,10 +71,26 @@ runs:
       axes:
         - {key: reference.rate, values: [1.0]}
         - {key: "initial_state.pose[2]", values: [1.5707963267948966]}
+  - id: large_error_vectorised
+    description: "the shipped start (1 rad/s, θ0 = π/2) once more, with the laws' vectorised forms (a sweep's default), judged over t ≥ 15 s"
+    sweep:
+      base: ../scenarios/large_initial_error.yaml
+      set: {expect.abort_error: 30.0, expect.max_error: [{after: 15.0, max: 4.0e-3}]}
+      axes: [{key: "initial_state.pose[2]", values: [1.5707963267948966]}]
+    laws: [fu2018, fu2018_bounded]
+    prose: >-
+      The other sweep blocks of this page set `exact: true`: every law through its scalar
+      form, each row its single run (`nh-mj run`) bit for bit. A sweep's default
+      vectorised forms differ from the scalar ones by ulps (docs/sweeps.md). From this
+      start the paper's law asks kilovolts that the supply clips for most of the run, the
+      loop does not contract, and those ulps decide the outcome: compare this block's
+      fu2018 row with block large_error_late's (claims paper_law_late,
+      paper_law_vectorised).
   - id: large_error_translated
     description: "the same at 1 rad/s translated: the circle about the origin, the robot at (−4, 1)"
     sweep:
       base: ../scenarios/large_initial_error.yaml
+      exact: true
       set: {expect.abort_error: 30.0, expect.max_error: [{after: 15.0, max: 4.0e-3}],
             reference.center: [0.0, 0.0], "initial_state.pose[0]": -4.0,
             "initial_state.pose[1]": 1.0}
@@ -85,6 +103,7 @@ runs:
     description: "fu2018_bounded at 1 rad/s with its chained coordinates about the world origin instead of the reference's centroid"
     sweep:
       base: ../scenarios/large_initial_error.yaml
+      exact: true
       set: {expect.abort_error: 30.0, expect.max_error: [{after: 15.0, max: 4.0e-3}],
             controller.fu2018_bounded.origin: [0.0, 0.0]}
       axes:
@@ -242,6 +261,22 @@ claims:
     text: "from the large initial error, the paper's law is within 6e-3 after 8 s"
     source: ours
     criterion: {metric: max_e, runs: [large_error], laws: [fu2018], op: "<=", threshold: 6.0e-3}
+  - id: paper_law_late
+    text: "from the large initial error, the paper's law (single run) is within 4e-3 over t ≥ 15 s"
+    source: ours
+    criterion: {metric: max_e, runs: [large_error_late], laws: [fu2018], op: "<=", threshold: 4.0e-3}
+  - id: paper_law_vectorised
+    text: "from the same start, the paper's law in its vectorised form is within 4e-3 over t ≥ 15 s"
+    source: ours
+    criterion: {metric: max_e, runs: [large_error_vectorised], laws: [fu2018], op: "<=", threshold: 4.0e-3}
+    prose: >-
+      The same start, the same law, two evaluations that differ by ulps. Where these two
+      verdicts differ, the outcome of this start is decided by the last bits: neither is
+      the law's property, and a region-of-attraction map is uncertain at such starts.
+  - id: bounded_vectorised
+    text: "fu2018_bounded's outcome from that start does not depend on the form: within 4e-3 over t ≥ 15 s in both"
+    source: ours
+    criterion: {metric: max_e, runs: [large_error_late, large_error_vectorised], laws: [fu2018_bounded], op: "<=", threshold: 4.0e-3}
   - id: ellipse_bounded
     text: "on the ellipse fu2018_bounded is within 3e-3 after 8 s (the scenario's bound) from every initial heading error up to ±π/2"
     source: ours

@@ -16,8 +16,13 @@ prose: >-
   that converges late but not by 8 s belongs to the region and still fails the scenarios'
   criterion: both are reported. The paper's law knows no supply: where its ask exceeds
   48 V the driver clips it (clipped_s > 0, counted per block under "How the runs ended").
-  The sweep's own map of block `roa`, drawn from its results.parquet with the reference
-  path: ![the region of attraction at 48 V](../../figures/sweeps/roa_paper_map.png)
+  The sweeps run the laws' vectorised forms (a sweep's default), which differ from the
+  scalar forms of `nh-mj run` by ulps; near the region's edge, where the supply clips the
+  paper's law for most of a run, such ulps can decide a start's outcome
+  (docs/sweeps.md, docs/studies/beyond_the_paper/study.md block large_error_vectorised):
+  the edge is uncertain by that much. The sweep's own map of block `roa`, drawn from its
+  results.parquet with the reference path:
+  ![the region of attraction at 48 V](../../figures/sweeps/roa_paper_map.png)
 metrics: [max_e, settling_1e3, peak_V_asked, clipped_s, peak_I]
 runs:
   - id: roa

@@ -34,7 +34,9 @@ velocity, payload, friction, damping, supply, sensor noise, mismatch, disturbanc
 500 Hz, another reference, another law). With the vectorised Fu law they agree to ~1e-13
 (1e-11 with sensor noise; tested to 1e-9), for reasons of arithmetic only: numpy's
 complex128 multiply fuses ``ar·bi + ai·br`` (an FMA), so İ* can differ from CPython's by
-an ulp. The closed loop is contracting, so these ulps stay ulps.
+an ulp. Where the closed loop contracts these ulps stay ulps; where it does not (a start
+whose ask the supply clips for most of the run) they can grow into another outcome
+(docs/sweeps.md; studies/beyond_the_paper.yaml, block large_error_vectorised).
 
 Divergence: a robot whose MuJoCo warning counters rise in a step (what makes dm_control
 raise PhysicsError), which raises a MuJoCo error, or that the kernel's ``stop_reasons``
