@@ -110,15 +110,14 @@ runs:
       is u* (20), (24) and I* (39); Stage II is the actuator level, V (48). A level that
       does not read a derivative moves by exactly 0 when it is shifted.
   - id: a_circle
-    description: "(a) L/R from 0.1 ms to 200 ms in five steps (R = 1 Ω), the ideal plant, no supply limit: fu2018 with Λ = R (current_bandwidth = R/L) and fu2018_torque"
+    description: "(a) L/R from 0.1 ms to 200 ms in eleven steps (R = 1 Ω), the ideal plant, no supply limit: fu2018 with Λ = R (current_bandwidth = R/L) and fu2018_torque"
     compare: fu2018_circle
     # current_bandwidth = R/L with the model's R = 1 Ω (the block `model`): Λ = R, the
     # choice that makes −Λζ + R I = R I* (docs/theory.md §6). The point beyond 50 ms
     # extends the 0.1-50 ms range asked for, to find where the torque-level design fails.
-    # Five L/R values (not eleven) keep the committed run within the machine's time.
     axes:
-      - {key: motors.L, values: [1.0e-4, 1.0e-3, 5.0e-3, 5.0e-2, 2.0e-1]}
-      - {key: controller.fu2018.current_bandwidth, values: [1.0e+4, 1.0e+3, 2.0e+2, 2.0e+1, 5.0]}
+      - {key: motors.L, values: [1.0e-4, 2.0e-4, 5.0e-4, 1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2, 2.0e-2, 5.0e-2, 1.0e-1, 2.0e-1]}
+      - {key: controller.fu2018.current_bandwidth, values: [1.0e+4, 5.0e+3, 2.0e+3, 1.0e+3, 5.0e+2, 2.0e+2, 1.0e+2, 5.0e+1, 2.0e+1, 1.0e+1, 5.0]}
     combine: zip
     labels: {motors.L: "L (H)", controller.fu2018.current_bandwidth: "fu2018's current_bandwidth (rad/s)"}
     laws: [fu2018, fu2018_torque]
@@ -137,7 +136,7 @@ runs:
     description: "(a) the same L/R range, fu2018 with the default current_bandwidth (Λ = 200 rad/s · L)"
     compare: fu2018_circle
     axes:
-      - {key: motors.L, values: [1.0e-4, 1.0e-3, 5.0e-3, 5.0e-2, 2.0e-1]}
+      - {key: motors.L, values: [1.0e-4, 2.0e-4, 5.0e-4, 1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2, 2.0e-2, 5.0e-2, 1.0e-1, 2.0e-1]}
     labels: {motors.L: "L (H)"}
     laws: [fu2018]
     set: {plant: ideal, duration: 12.0, render.enabled: false, outputs.plots: false, motors.supply: 1.0e+4,
@@ -148,8 +147,8 @@ runs:
     description: "(a) on the ellipse (heading rate 0.8–1.25 rad/s, so I* keeps changing), 15 s, judged after 10 s: fu2018 with Λ = R and fu2018_torque"
     compare: ellipse
     axes:
-      - {key: motors.L, values: [1.0e-4, 1.0e-3, 5.0e-3, 5.0e-2, 2.0e-1]}
-      - {key: controller.fu2018.current_bandwidth, values: [1.0e+4, 1.0e+3, 2.0e+2, 2.0e+1, 5.0]}
+      - {key: motors.L, values: [1.0e-4, 2.0e-4, 5.0e-4, 1.0e-3, 2.0e-3, 5.0e-3, 1.0e-2, 2.0e-2, 5.0e-2, 1.0e-1, 2.0e-1]}
+      - {key: controller.fu2018.current_bandwidth, values: [1.0e+4, 5.0e+3, 2.0e+3, 1.0e+3, 5.0e+2, 2.0e+2, 1.0e+2, 5.0e+1, 2.0e+1, 1.0e+1, 5.0]}
     combine: zip
     labels: {motors.L: "L (H)", controller.fu2018.current_bandwidth: "fu2018's current_bandwidth (rad/s)"}
     laws: [fu2018, fu2018_torque]
@@ -174,15 +173,18 @@ runs:
       loop is stable only for Λ < 2R/(1 − e^(−R Ts/L)) (docs/theory.md §6): a law that
       refuses a rate is a `refused` row with the bound in its message.
   - id: c_mismatch
-    description: "(c) the controller's model off by ×0.8 or ×1.2 in Ka, R or KN (the plant exact), the ideal plant, 15 s, judged after 10 s"
+    description: "(c) the controller's model off by ×0.8 or ×1.2 in Ka, R, KN, m or I0 (the plant exact), the ideal plant, 15 s, judged after 10 s"
     compare: fu2018_circle
     axes:
-      - {key: controller.model_mismatch.Ka, values: [1.0, 0.8, 1.2, 1.0, 1.0, 1.0, 1.0]}
-      - {key: controller.model_mismatch.R,  values: [1.0, 1.0, 1.0, 0.8, 1.2, 1.0, 1.0]}
-      - {key: controller.model_mismatch.KN, values: [1.0, 1.0, 1.0, 1.0, 1.0, 0.8, 1.2]}
+      - {key: controller.model_mismatch.Ka, values: [1.0, 0.8, 1.2, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}
+      - {key: controller.model_mismatch.R,  values: [1.0, 1.0, 1.0, 0.8, 1.2, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}
+      - {key: controller.model_mismatch.KN, values: [1.0, 1.0, 1.0, 1.0, 1.0, 0.8, 1.2, 1.0, 1.0, 1.0, 1.0]}
+      - {key: controller.model_mismatch.m,  values: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.8, 1.2, 1.0, 1.0]}
+      - {key: controller.model_mismatch.I0, values: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.8, 1.2]}
     combine: zip
     labels: {controller.model_mismatch.Ka: "Ka ×", controller.model_mismatch.R: "R ×",
-             controller.model_mismatch.KN: "KN ×"}
+             controller.model_mismatch.KN: "KN ×", controller.model_mismatch.m: "m ×",
+             controller.model_mismatch.I0: "I0 ×"}
     laws: [fu2018, fu2018_adaptive, fu2018_bounded, fu2018_torque, jiang_nijmeijer, kanayama]
     set: {plant: ideal, duration: 15.0, render.enabled: false, outputs.plots: false, expect.max_voltage: null,
           "expect.max_error": [{after: 10.0, max: 3.0e-3}]}
@@ -191,11 +193,12 @@ runs:
         - {key: controller.model_mismatch.Ka, values: [1.2]}
         - {key: controller.model_mismatch.R,  values: [1.0]}
         - {key: controller.model_mismatch.KN, values: [1.0]}
+        - {key: controller.model_mismatch.m, values: [1.0]}
+        - {key: controller.model_mismatch.I0, values: [1.0]}
     prose: >-
       The first point is the nominal model. The paper assumes the model exact (L, R, Ka,
       KN, m, I0 all appear in (39) and (48)) and claims no robustness: these claims are
-      ours. The committed run varies the motor constants only; m and I0 were left out to
-      fit the run into the machine's time (add their axes to measure them).
+      ours.
 claims:
   # Section IV
   - id: sec4_ideal
@@ -333,22 +336,22 @@ claims:
     prose: "The worst max_e is {claims.b_every_rate.value:.3g} (m or rad)."
   # (c) model errors
   - id: c_fu2018
-    text: "the paper's law keeps 3 mm after 10 s with Ka, R or KN off by ±20 %"
+    text: "the paper's law keeps 3 mm after 10 s with Ka, R, KN, m or I0 off by ±20 %"
     source: {paper: "§II–III: the parameters are known (no robustness is claimed)"}
     criterion: {metric: max_e, runs: [c_mismatch], laws: [fu2018], op: "<=", threshold: 3.0e-3}
     prose: >-
       Ka ω is a feed-forward in (48) and nothing integrates its error away: a wrong Ka
       leaves a steady error (the rows below).
   - id: c_adaptive
-    text: "fu2018_adaptive keeps 3 mm after 10 s with Ka, R or KN off by ±20 %"
+    text: "fu2018_adaptive keeps 3 mm after 10 s with Ka, R, KN, m or I0 off by ±20 %"
     source: ours
     criterion: {metric: max_e, runs: [c_mismatch], laws: [fu2018_adaptive], op: "<=", threshold: 3.0e-3}
   - id: c_torque
-    text: "fu2018_torque keeps 3 mm after 10 s with Ka, R or KN off by ±20 %"
+    text: "fu2018_torque keeps 3 mm after 10 s with Ka, R, KN, m or I0 off by ±20 %"
     source: ours
     criterion: {metric: max_e, runs: [c_mismatch], laws: [fu2018_torque], op: "<=", threshold: 3.0e-3}
   - id: c_pi
-    text: "the laws with a PI speed loop (kanayama, jiang_nijmeijer) keep 3 mm after 10 s with Ka, R or KN off by ±20 %"
+    text: "the laws with a PI speed loop (kanayama, jiang_nijmeijer) keep 3 mm after 10 s with Ka, R, KN, m or I0 off by ±20 %"
     source: ours
     criterion: {metric: max_e, runs: [c_mismatch], laws: [jiang_nijmeijer, kanayama], op: "<=", threshold: 3.0e-3}
   # (d) the supply
@@ -391,3 +394,35 @@ short:
   # block and every claim (its verdicts are not the study's)
   set: {duration: 1.0, "expect.max_error": [{after: 0.5, max: 3.0e-3}]}
   laws: [fu2018, fu2018_torque]
+figures:
+  - id: supply
+    run: supply
+    metric: max_e
+    x: motors.supply
+    caption: "Section IV and (d): max |e| after 8 s against the supply, each law on each plant"
+  - id: a_circle
+    run: a_circle
+    metric: max_e
+    x: motors.L
+    log_x: true
+    claim: a_fu2018_circle
+    caption: "(a) max |e| after 8 s against L (R = 1 Ω, so L/R in s), fu2018 with Λ = R and fu2018_torque"
+  - id: a_ellipse
+    run: a_ellipse
+    metric: max_e
+    x: motors.L
+    log_x: true
+    claim: a_fu2018_ellipse
+    caption: "(a) the same on the ellipse, judged after 10 s"
+  - id: a_default_voltage
+    run: a_default
+    metric: peak_V_asked
+    log_x: true
+    claim: a_default_voltage
+    caption: "(a) the peak ask of fu2018 with its default current_bandwidth against L"
+  - id: b_rate
+    run: b_rate
+    metric: max_e
+    log_x: true
+    claim: b_every_rate
+    caption: "(b) max |e| after 8 s against the control rate, every law"

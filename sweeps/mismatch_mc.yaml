@@ -15,4 +15,7 @@ axes:
   - {key: controller.model_mismatch.KN, uniform: [0.8, 1.2], draws: 1000}
 combine: zip
 seed: 2018
-chunk: 125
+# 4 chunks of 250: a control step's fixed costs (some hundreds of numpy operations) are
+# shared by 250 robots, and two workers get two chunks each (the results do not depend on
+# the chunk size: tests/test_sweep.py)
+chunk: 250

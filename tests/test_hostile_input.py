@@ -151,3 +151,18 @@ def test_no_plugins_refuses_a_file_that_names_plugins_and_validate_says_what_the
     res = _cli("validate", str(scenario))
     assert res.returncode == 0 and marker.exists()
     assert "plugins: imported law.py, which ran as Python code" in res.stderr
+
+
+def test_yaml_12_floats_are_numbers_not_strings(tmp_path):
+    """PyYAML (YAML 1.1) reads 1.0e4, 1e4 and 3e-3 as strings; a user means numbers. A
+    sweep's values (typed Any) would otherwise carry the string into results.parquet."""
+    from nh_mj.io.scenario import ScenarioError
+    from nh_mj.io.yaml_read import read_yaml
+
+    path = tmp_path / "x.yaml"
+    path.write_text("a: 1.0e4\nb: 1e4\nc: 3e-3\nd: [-2.5E+2, .5e1]\ne: settling_1e2\n"
+                    "f: 1e\ng: 12\n")
+    data, _ = read_yaml(path, "sweep", ScenarioError)
+    assert data == {"a": 1e4, "b": 1e4, "c": 3e-3, "d": [-250.0, 5.0], "e": "settling_1e2",
+                    "f": "1e", "g": 12}
+    assert all(isinstance(data[k], float) for k in "abc")

@@ -8,6 +8,12 @@ stepping N robots of the sweep's base model at constant voltage, one ``Batch.ste
 physics step, on one thread (the ceiling a sweep on one thread can reach). The ratio of
 the two is the sweep's fraction of the speed of the physics.
 
+This machine's speed drifts by tens of per cent over minutes (a shared VM), so each timing
+of a sweep is bracketed by a physics measurement before and after it, and its fraction is
+taken against their mean; ``--physics-steps 0`` makes each physics measurement as long as
+the sweep's own robot-steps (the same window of the machine's drift). Every round's
+fraction is printed, and the median.
+
 ``--build N`` also measures, in this process, what building one chunk of the sweep's
 first N runs costs (scenarios, laws, the compiled model: ``robots_from_scenarios``)
 against stepping that chunk (``BatchRun.run``).
@@ -26,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -124,26 +131,35 @@ def main() -> None:
     ap.add_argument("--roots", type=Path, nargs="*", default=[])
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--physics-n", type=int, default=256)
-    ap.add_argument("--physics-steps", type=int, default=2000)
+    ap.add_argument("--physics-steps", type=int, default=2000,
+                    help="physics steps of each physics measurement; 0: the sweep's "
+                    "robot-steps / --physics-n")
     ap.add_argument("--build", type=int, default=0, metavar="N")
     args = ap.parse_args()
     sweep_file = str((HERE / args.sweep).resolve())
     roots = [HERE, *(r.resolve() for r in args.roots)]
     total = robot_steps(sweep_file)
+    steps = args.physics_steps or max(1, total // args.physics_n)
     seconds: dict[Path, list[float]] = {r: [] for r in roots}
-    physics: list[float] = []
+    fractions: list[float] = []
+    physics = [physics_rate(sweep_file, args.physics_n, steps)]
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
-        physics.append(physics_rate(sweep_file, args.physics_n, args.physics_steps))
         for root in roots:
             seconds[root].append(time_sweep(root, sweep_file, args.workers))
+            physics.append(physics_rate(sweep_file, args.physics_n, steps))
+            if root == HERE:  # against the mean of the physics just before and after it
+                fractions.append(total / seconds[root][-1] / (0.5 * sum(physics[-2:])))
     load1 = os.getloadavg()[0]
     phys = max(physics)
     print(f"{args.sweep}: {total:,} robot-steps; --workers {args.workers}; best of "
           f"{args.repeats}; load average {load0:.1f} at the start, {load1:.1f} at the end "
           f"({os.cpu_count()} CPUs)")
-    print(f"physics only, mujoco.batch, N = {args.physics_n}, one thread: {phys:,.0f} "
-          "robot-steps/s")
+    print(f"physics only, mujoco.batch, N = {args.physics_n}, one thread, {steps} steps: "
+          f"{', '.join(f'{p:,.0f}' for p in physics)} robot-steps/s (in order)")
+    print(f"this checkout's fraction of the physics, each against the physics bracketing "
+          f"it: {', '.join(f'{f:.3f}' for f in fractions)}; median "
+          f"{statistics.median(fractions):.3f}")
     here = min(seconds[HERE])
     if args.build:
         built, stepped = build_share(sweep_file, args.build)
@@ -152,7 +168,8 @@ def main() -> None:
     for root in roots:
         s = min(seconds[root])
         print(f"  {root!s:40s} {s:8.1f} s  {total / s:10,.0f} robot-steps/s  "
-              f"{total / s / phys:5.2f} of the physics  {s / here:5.2f}x this checkout's time")
+              f"{total / s / phys:5.2f} of the fastest physics  {s / here:5.2f}x this "
+              "checkout's time")
 
 
 if __name__ == "__main__":

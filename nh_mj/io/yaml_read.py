@@ -11,6 +11,7 @@ depth 4, about 90 nodes).
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -84,6 +85,15 @@ class _BoundedLoader(yaml.SafeLoader):
                     None, None, f"key {key!r} is given twice", key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2 floats that PyYAML (YAML 1.1) reads as strings: an exponent without a sign or
+# a mantissa without a dot (1.0e4, 1e4, 3e-3). Read as the numbers a user means, so that a
+# value typed Any (a sweep's values, a study's where) is not the string "1e4".
+_BoundedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
 
 
 class _Bound(Exception):

@@ -14,6 +14,7 @@ on the fonts and the matplotlib of the machine, the page's text does not).
 
 from __future__ import annotations
 
+import json
 import textwrap
 from collections.abc import Mapping
 from pathlib import Path
@@ -50,6 +51,17 @@ def _x_label(key: str, block: Mapping[str, Any]) -> str:
     return (block.get("labels") or {}).get(key) or axis_label(key)
 
 
+def _splitting_keys(block: Mapping[str, Any], key: str) -> list[str]:
+    """The block's other swept keys that split a law's rows into several lines: none where
+    they vary with ``key`` (a zipped grid: one value of them per value of key)."""
+    others = [k for k in block["keys"] if k != key]
+    seen: dict[tuple[str, Any], set] = {}
+    for row in block["rows"]:
+        combo = tuple(json.dumps(row["point"][k]) for k in others)
+        seen.setdefault((row["law"], json.dumps(row["point"][key])), set()).add(combo)
+    return others if any(len(c) > 1 for c in seen.values()) else []
+
+
 def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None:
     import matplotlib
 
@@ -58,7 +70,7 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
 
     block = next(b for b in doc["runs"] if b["id"] == figure["run"])
     key, metric = x_key(figure, block), figure["metric"]
-    others = [k for k in block["keys"] if k != key]
+    others = _splitting_keys(block, key)
     series: dict[str, list[tuple[Any, Any]]] = {}
     stopped: dict[str, list[Any]] = {}
     for row in block["rows"]:
@@ -77,6 +89,8 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
                 label=name)
     if figure.get("log", True) and all(v > 0 for pts in series.values() for _, v in pts):
         ax.set_yscale("log")
+    if figure.get("log_x"):
+        ax.set_xscale("log")
     edge = ax.get_xaxis_transform()  # x in data, y in axes fraction
     for status, xs in stopped.items():
         marker, colour = _STATUS_MARKERS.get(status, ("x", "black"))

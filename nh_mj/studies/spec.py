@@ -223,6 +223,7 @@ class Figure(SchemaModel):
                           "block's only swept key")
     caption: str = Field(min_length=1, description="one line under the figure")
     log: bool = Field(True, description="a logarithmic y axis (where every value is > 0)")
+    log_x: bool = Field(False, description="a logarithmic x axis")
     claim: Name | None = Field(None, description="a claim on this metric: its threshold "
                                "is drawn")
 
@@ -318,7 +319,8 @@ class Study:
 
 _LATER_DEFAULTS = {"runs": {"probe": None, "scenario": None, "axes": None,
                             "combine": "product", "labels": {}},
-                   "criterion": {"against": None}, "study": {"figures": []}}
+                   "criterion": {"against": None}, "study": {"figures": []},
+                   "figure": {"log_x": False}}
 """Keys added to the format after its first studies, and their defaults: left out of
 the digest where they hold them, so a study written before them keeps its digest."""
 
@@ -332,6 +334,10 @@ def _spec_dump(spec: StudySpec) -> dict[str, Any]:
         for key, default in _LATER_DEFAULTS["runs"].items():
             if block.get(key, default) == default:
                 block.pop(key, None)
+    for figure in doc.get("figures", []):
+        for key, default in _LATER_DEFAULTS["figure"].items():
+            if figure.get(key, default) == default:
+                figure.pop(key, None)
     for claim in doc["claims"]:
         for key, default in _LATER_DEFAULTS["criterion"].items():
             if claim["criterion"].get(key, default) == default:
