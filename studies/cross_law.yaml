@@ -111,6 +111,21 @@ claims:
      source: ours, verdict: "fraction >= 0.8",
      criterion: {metric: max_e, runs: [ka_mismatch], op: "<=", threshold: 3.0e-3},
      prose: "{claims.ka_all.passed} of {claims.ka_all.count} runs keep the bound; the worst error is {claims.ka_all.value:.3g} (m or rad)."}
+figures:
+  - id: heading_48v
+    run: heading_48v
+    metric: max_e
+    claim: h48_fu2018
+    caption: "Every law over the initial heading at 48 V: max |e| after 8 s (the dashed line: the paper's scenario's 3 mm)"
+  - id: heading_24v
+    run: heading_24v
+    metric: max_e
+    claim: h24_fu2018
+    caption: "The same at 24 V"
+  - id: heading_48v_ask
+    run: heading_48v
+    metric: peak_V_asked
+    caption: "Every law over the initial heading at 48 V: the peak ask, before the supply's clip"
 short:
   # 1 s runs judged after 0.5 s, two laws (one from the far start), two headings: a
   # smoke run of every block
