@@ -427,10 +427,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a sweep block's local worker processes (default: 1, in this process)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--render", type=Path, metavar="DIR",
-                      help="re-render DIR/study.md from DIR/study.json; nothing runs")
+                      help="re-render DIR/study.md and its figures from DIR/study.json; "
+                           "nothing runs")
     mode.add_argument("--check", type=Path, metavar="DIR",
-                      help="exit 1 unless DIR/study.md is what DIR/study.json renders to and "
-                           "that JSON was made from this study file; nothing runs")
+                      help="exit 1 unless DIR/study.md is what DIR/study.json renders to, "
+                           "its figures exist, and that JSON was made from this study file; "
+                           "nothing runs")
     _no_plugins_flag(p)
     p.set_defaults(func=cmd_study)
     p = sub.add_parser("controllers", help="list the registered tracking laws")

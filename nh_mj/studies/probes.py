@@ -151,9 +151,10 @@ def lyapunov_49(scenario: Any, kind: str) -> dict[str, Value]:
     taken by the trapezoid (W); the margin is their sum, which (49) asks to be negative.
     Intervals that start with Vf < :data:`VF_FLOOR` · Vf(0) are left out (the reason is
     the constant's)."""
+    from nh_mj.core.controllers import REGISTRY
     from nh_mj.core.signals import signal_array
 
-    cls = _registered(kind)
+    cls = REGISTRY.get(kind)
     lyap = next((s for s in getattr(cls, "diagnostics", ()) if s.name == "lyapunov"), None)
     zeta = any(s.name == "zeta" for s in getattr(cls, "diagnostics", ()))
     if lyap is None or "Vf" not in (lyap.labels or ()) or not zeta:
@@ -256,7 +257,7 @@ def structure(scenario: Any, kind: str) -> dict[str, Value]:
             d3_min_eig=float(np.linalg.eigvalsh(D3).min()),
             det_r2tr2_min=float(np.linalg.det(R2T @ R2).min()),
             det_m_min=float(np.abs(np.linalg.det(R2T @ B2 @ KN)).min()),
-            tail_max_e=float(emax[t >= t[-1] - 5.0].max()))
+            tail_max_e=_tail_max_e(t, emax))
         if not message:
             values["decay_rate"] = _decay_rate(t, emax)
     if message:
@@ -470,8 +471,7 @@ def voltage_window(scenario: Any, kind: str) -> dict[str, Value]:
     current clamp (I* ≠ I* nominal) act along one closed-loop run of ``scenario``."""
     from nh_mj.core.signals import signal_array
 
-    cls_signals = {s.name for s in getattr(_registered(kind), "diagnostics", ())}
-    if "I_star_nominal" not in cls_signals:
+    if "I_star_nominal" not in _diagnostics(kind):
         raise NotApplicable(f"{kind} has no voltage window and current clamp "
                             "(fu2018_bounded)")
     setup = _setup(scenario, kind)
@@ -508,10 +508,16 @@ def voltage_window(scenario: Any, kind: str) -> dict[str, Value]:
     return values
 
 
-def _registered(kind: str) -> Any:
+def _diagnostics(kind: str) -> set[str]:
+    """The names of the diagnostics law ``kind`` records (none for an unknown kind)."""
     from nh_mj.core.controllers import REGISTRY
 
-    return REGISTRY.get(kind)
+    return {s.name for s in getattr(REGISTRY.get(kind), "diagnostics", ())}
+
+
+def _tail_max_e(t: np.ndarray, e: np.ndarray, span: float = 5.0) -> float:
+    """max_i |e_i| at its largest over the last ``span`` s of records (t, e)."""
+    return float(np.max(np.abs(e[t >= t[-1] - span])))
 
 
 # ------------------------------------------------- fu2018_adaptive: the estimates
@@ -536,7 +542,7 @@ def adaptive_estimates(scenario: Any, kind: str) -> dict[str, Value]:
     against the plant's true Ka and R."""
     from nh_mj.core.signals import signal_array
 
-    if "Ka_hat" not in {s.name for s in getattr(_registered(kind), "diagnostics", ())}:
+    if "Ka_hat" not in _diagnostics(kind):
         raise NotApplicable(f"{kind} estimates no Ka, R (fu2018_adaptive)")
     setup = _setup(scenario, kind)
     steps, message = _run(setup)
@@ -548,14 +554,13 @@ def adaptive_estimates(scenario: Any, kind: str) -> dict[str, Value]:
         ka_ratio = ka[-1] / np.array([m.Ka for m in true])
         r_ratio = r[-1] / np.array([m.R for m in true])
         late = r[t >= t[-1] - 10.0]
-        emax = np.max(np.abs(signal_array(steps, "e")), axis=1)
         values.update(
             Ka_hat_ratio_1=float(ka_ratio[0]), Ka_hat_ratio_2=float(ka_ratio[1]),
             Ka_hat_error=float(np.abs(ka_ratio - 1.0).max()),
             R_hat_1=float(r[-1, 0]), R_hat_2=float(r[-1, 1]), R_true=true[0].R,
             R_hat_error=float(np.abs(r_ratio - 1.0).max()),
             R_hat_moved_late=float((late.max(axis=0) - late.min(axis=0)).max()),
-            tail_max_e=float(emax[t >= t[-1] - 5.0].max()))
+            tail_max_e=_tail_max_e(t, signal_array(steps, "e")))
     if message:
         raise Diverged(message, values)
     return values
