@@ -2,10 +2,11 @@
 
 A figure (``figures:`` in the study file) plots one metric (or probe quantity) of one run
 block against one of its swept keys: one line per law (per law and value of the block's
-other swept keys, if it has more). A run that did not complete is drawn as a marker at
-the top edge, with its status in the legend; a claim's threshold, if the figure names the
-claim, as a dashed line. Axes carry physical names and units: the block's ``labels``,
-else :func:`nh_mj.io.axis_labels.axis_label`, and the metric's label and unit.
+other swept keys, if they do not vary with it). A run that did not complete is drawn as
+a marker at the top edge, in its line's colour and as a gap in it, with its status in the
+legend; a claim's threshold, if the figure names the claim, as a dashed line. Axes carry
+physical names and units: the block's ``labels``, else
+:func:`nh_mj.io.axis_labels.axis_label`, and the metric's label and unit.
 
 The files are ``figures/<id>.png`` beside study.md. They are made by ``nh-mj study`` and
 ``--render``; ``--check`` checks that each one the page links exists (their pixels depend
@@ -15,6 +16,7 @@ on the fonts and the matplotlib of the machine, the page's text does not).
 from __future__ import annotations
 
 import json
+import math
 import textwrap
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,7 +24,12 @@ from typing import Any
 
 FIGURE_DIR = "figures"
 
-_STATUS_MARKERS = {"diverged": ("x", "tab:red"), "refused": ("s", "0.5")}
+_STATUS_MARKERS = {"diverged": "x", "refused": "s"}
+"""The marker of a run that did not complete, by its status (others: X)."""
+
+
+def _value(v: Any) -> str:
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
 
 
 def figure_file(figure: Mapping[str, Any]) -> str:
@@ -72,30 +79,34 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
     key, metric = x_key(figure, block), figure["metric"]
     others = _splitting_keys(block, key)
     series: dict[str, list[tuple[Any, Any]]] = {}
-    stopped: dict[str, list[Any]] = {}
+    stopped: dict[str, list[tuple[Any, str]]] = {}  # status -> (x, its line's name)
     for row in block["rows"]:
-        name = ", ".join([row["law"], *(f"{_x_label(k, block)} = {row['point'][k]:.3g}"
-                                        if isinstance(row["point"][k], float)
-                                        else f"{k} = {row['point'][k]}" for k in others)])
+        name = ", ".join([row["law"], *(f"{_x_label(k, block)} = {_value(row['point'][k])}"
+                                        for k in others)])
         x = row["point"][key]
+        points = series.setdefault(name, [])  # every line in the legend, in row order
         if row["status"] == "completed" and row["metrics"][metric] is not None:
-            series.setdefault(name, []).append((x, row["metrics"][metric]))
+            points.append((x, row["metrics"][metric]))
         elif row["status"] != "completed":
-            stopped.setdefault(row["status"], []).append(x)
+            stopped.setdefault(row["status"], []).append((x, name))
+            points.append((x, math.nan))  # a gap in its line
+    colour = {name: f"C{i % 10}" for i, name in enumerate(series)}
     fig, ax = plt.subplots(figsize=(9.0, 4.6), layout="constrained")
     for name, points in series.items():
         points.sort(key=lambda p: p[0])
         ax.plot([p[0] for p in points], [p[1] for p in points], marker="o", ms=4,
-                label=name)
-    if figure.get("log", True) and all(v > 0 for pts in series.values() for _, v in pts):
+                c=colour[name], label=name)
+    if figure.get("log", True) and all(v > 0 for pts in series.values() for _, v in pts
+                                       if not math.isnan(v)):
         ax.set_yscale("log")
     if figure.get("log_x"):
         ax.set_xscale("log")
     edge = ax.get_xaxis_transform()  # x in data, y in axes fraction
-    for status, xs in stopped.items():
-        marker, colour = _STATUS_MARKERS.get(status, ("x", "black"))
-        ax.scatter(xs, [0.97] * len(xs), marker=marker, c=colour, s=36, transform=edge,
-                   label=f"{status} (drawn at the top edge; {len(xs)} runs)", zorder=3)
+    for status, marks in stopped.items():
+        ax.scatter([x for x, _ in marks], [0.97] * len(marks),
+                   marker=_STATUS_MARKERS.get(status, "X"), c=[colour[n] for _, n in marks],
+                   s=40, transform=edge, zorder=3,
+                   label=f"{status}: at the top edge, in its line's colour ({len(marks)} runs)")
     if figure.get("claim"):
         claim = next(c for c in doc["claims"] if c["id"] == figure["claim"])
         crit = claim["criterion"]
