@@ -7,7 +7,8 @@
 # the estimate's own error.
 # Bound: 3 cm after 8 s, three times the fixes' σ: the estimate cannot be trusted to better
 # than its fixes, and the law tracks the estimate. The error is the estimate's, not the
-# law's: with the true pose (realistic_full.yaml) the same robot tracks to its 7.4e-3.
+# law's: with the true pose (realistic_full.yaml) the same robot tracks within its 7.4e-3 bound
+# (docs/studies/scenarios/study.md gives both runs' errors).
 description: "Realistic robot, every realism element on, its pose estimated (odometry, gyro, 10 Hz fixes)"
 duration: 15.0
 robot:
