@@ -2,10 +2,11 @@
 
 A figure (``figures:`` in the study file) plots one metric (or probe quantity) of one run
 block against one of its swept keys: one line per law (per law and value of the block's
-other swept keys, if they do not vary with it). A run that did not complete is drawn as
-a marker at the top edge, in its line's colour and as a gap in it, with its status in the
-legend; a claim's threshold, if the figure names the claim, as a dashed line. Axes carry
-physical names and units: the block's ``labels``, else
+other swept keys, if they do not vary with it), its colour the law's and its line style
+and marker the other keys' values (so that no two lines look alike). A run that did not
+complete is drawn as a marker at the top edge, in its line's colour and as a gap in it,
+with its status in the legend; a claim's threshold, if the figure names the claim, as a
+dashed line. Axes carry physical names and units: the block's ``labels``, else
 :func:`nh_mj.io.axis_labels.axis_label`, and the metric's label and unit.
 
 The files are ``figures/<id>.png`` beside study.md. They are made by ``nh-mj study`` and
@@ -26,6 +27,9 @@ FIGURE_DIR = "figures"
 
 _STATUS_MARKERS = {"diverged": "x", "refused": "s"}
 """The marker of a run that did not complete, by its status (others: X)."""
+_LINE_STYLES = ("-", "--", ":", "-.")
+_MARKERS = ("o", "s", "^", "D", "v")
+"""A line's style and marker, by the value of the block's other swept keys."""
 
 
 def _value(v: Any) -> str:
@@ -80,9 +84,14 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
     others = _splitting_keys(block, key)
     series: dict[str, list[tuple[Any, Any]]] = {}
     stopped: dict[str, list[tuple[Any, str]]] = {}  # status -> (x, its line's name)
+    laws: dict[str, int] = {}  # law -> its colour's index, in row order
+    combos: dict[str, int] = {}  # the other keys' values -> their style's index
+    style: dict[str, tuple[int, int]] = {}  # line name -> (colour, style) indices
     for row in block["rows"]:
-        name = ", ".join([row["law"], *(f"{_x_label(k, block)} = {_value(row['point'][k])}"
-                                        for k in others)])
+        combo = ", ".join(f"{_x_label(k, block)} = {_value(row['point'][k])}" for k in others)
+        name = ", ".join(filter(None, [row["law"], combo]))
+        style.setdefault(name, (laws.setdefault(row["law"], len(laws)),
+                                combos.setdefault(combo, len(combos))))
         x = row["point"][key]
         points = series.setdefault(name, [])  # every line in the legend, in row order
         if row["status"] == "completed" and row["metrics"][metric] is not None:
@@ -90,12 +99,14 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
         elif row["status"] != "completed":
             stopped.setdefault(row["status"], []).append((x, name))
             points.append((x, math.nan))  # a gap in its line
-    colour = {name: f"C{i % 10}" for i, name in enumerate(series)}
+    colour = {name: f"C{style[name][0] % 10}" for name in series}
     fig, ax = plt.subplots(figsize=(9.0, 4.6), layout="constrained")
     for name, points in series.items():
         points.sort(key=lambda p: p[0])
-        ax.plot([p[0] for p in points], [p[1] for p in points], marker="o", ms=4,
-                c=colour[name], label=name)
+        k = style[name][1]
+        ax.plot([p[0] for p in points], [p[1] for p in points], c=colour[name], label=name,
+                ls=_LINE_STYLES[k % len(_LINE_STYLES)], marker=_MARKERS[k % len(_MARKERS)],
+                ms=4)
     if figure.get("log", True) and all(v > 0 for pts in series.values() for _, v in pts
                                        if not math.isnan(v)):
         ax.set_yscale("log")
