@@ -13,6 +13,7 @@ from stdin unblocks it: see ``blocking_child.py``) and, if interrupted (SIGINT),
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -68,6 +69,10 @@ def write_ideal_run_log(path: Path, duration: float,
 def _main(out: str, duration: str, block_at_step: str) -> None:
     from blocking_child import block_at  # beside this file, on sys.path when run as a script
 
+    # A shell starts a background job with SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: restore it, so that Ctrl-C is what the test sends whatever
+    # started the suite.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     logged: list[float] = []
     hook = block_at(int(block_at_step))
 

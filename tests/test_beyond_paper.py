@@ -491,11 +491,22 @@ def test_bounded_matches_fu2018_on_mujoco_when_nothing_saturates():
     assert gap <= accuracy * floor
 
 
-def test_large_initial_error_converges_where_the_paper_does_not():
+def _early_run(scenario, kind: str, until: float) -> list:
+    """The law's steps of the scenario's first ``until`` s (its run cut there)."""
+    return _run(scenario.model_copy(update={"duration": until}), kind)
+
+
+def test_large_initial_error_converges_where_the_paper_is_outside_its_proof():
     """7.1 m and π/2 off a circle about (4, −1), 48 V, 10 A: the bounded law is within
     1.81e-3 m after 15 s (measured) with |I| ≤ 10 A, applying its ask clamped into its
-    voltage window at every step; fu2018 is 4.3-6.1 m off over the last 5 s (measured) and
-    draws 67 A."""
+    voltage window at every step. fu2018 asks 648 V and draws 43 A within its first
+    second (measured): beyond the supply, which clips it, and beyond the 10 A it does not
+    know, so its proof does not apply. What follows is not asserted: its
+    outcome is decided by ulps (docs/sweeps.md). It ends 6.12 m off with numpy's AVX2
+    kernels and converges to 2.9e-3 with the AVX-512 ones (both measured on one machine,
+    NPY_DISABLE_CPU_FEATURES=X86_V4 giving the first). The first second is not: the two
+    agree there to ulps, and far from the bounds below (the supply, the current limit),
+    which hold on every CPU."""
     scenario = _shipped("large_initial_error")
     setup = resolve(scenario, "large_initial_error.yaml")
     steps: list = []
@@ -503,18 +514,21 @@ def test_large_initial_error_converges_where_the_paper_does_not():
     _check_clamp_record(setup.controller, steps, 48.0)
     assert _max_e(steps, 15.0) < 1e-2
     assert np.max(np.abs([s.I for s in steps])) <= 10.0 + 0.01
-    paper = _run(scenario, "fu2018")
-    assert _max_e(paper, 15.0) > 1.0
-    assert np.max(np.abs([s.I for s in paper])) > 20.0
+    paper = _early_run(scenario, "fu2018", 1.0)
+    assert np.max(np.abs([s.V for s in paper])) > 48.0  # the supply
+    assert np.max(np.abs([s.I for s in paper])) > 10.0  # the limit it does not know
 
 
 @pytest.mark.parametrize("heading", [-math.pi / 2, -math.pi / 4, math.pi / 4, math.pi / 2])
 def test_ellipse_ratio2_converges_from_heading_errors_up_to_half_pi(heading):
     """The 2 m × 1 m ellipse (heading rate 0.4-1.6 rad/s) at 48 V, lmi.alpha auto: max |e|
     after 8 s measured 1.37e-3 for these headings (α = 0.5 with W ⪰ μI; 1.33e-3 to 1.37e-3
-    with the former α = 0.136 with W ⪰ I). The paper's law (same design)
-    fails from ±π/2: 5.1-7.0 m off after 8 s, asking up to 1.8 kV (measured; with the
-    former W ⪰ I design at α = 0.136 its run stopped at 10 m within 3.4 s)."""
+    with the former α = 0.136 with W ⪰ I). The paper's law (same design) from ±π/2 asks
+    287 V and 768 V within its first second (measured), far beyond the supply, which clips
+    it: outside its proof. How it then ends is decided by ulps, not asserted: from +π/2
+    5.1 m off after 8 s with numpy's AVX2 kernels, stopped at the 10 m abort at 6.7 s with
+    the AVX-512 ones (both measured on one machine); from −π/2 7.0 and 2.8 m off. Its
+    first second agrees to ulps on both, so the bound (the supply) holds on every CPU."""
     data = _data("ellipse_ratio2")
     data["initial_state"]["pose"][2] = heading
     data["duration"] = 12.0
@@ -527,7 +541,8 @@ def test_ellipse_ratio2_converges_from_heading_errors_up_to_half_pi(heading):
     steps = _run(scenario)
     assert _max_e(steps, 8.0) < 3e-3
     if abs(heading) == math.pi / 2:
-        assert _max_e(_run(scenario, "fu2018"), 8.0) > 1.0
+        paper = _early_run(scenario, "fu2018", 1.0)
+        assert np.max(np.abs([s.V for s in paper])) > 48.0
 
 
 # ---- the adaptive law -----------------------------------------------------------------

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import copy
 import json
+import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -249,7 +251,9 @@ def test_cross_law_short_form_end_to_end_and_its_check(tmp_path: Path, capsys) -
     doc = json.loads((out / "study.json").read_text())
     assert doc["study"]["short"] is True
     assert {"git_revision", "nh_mj", "mujoco", "numpy", "machine", "processor",
-            "cpu_model"} <= set(doc["provenance"])
+            "cpu_model", "numpy_kernels"} <= set(doc["provenance"])
+    assert f"numpy's SIMD kernels {doc['provenance']['numpy_kernels']}" in (
+        out / "study.md").read_text()
     assert [r["id"] for r in doc["runs"]] == ["heading_48v", "heading_24v", "far_start",
                                               "ka_mismatch"]
     assert all(r["rows"] for r in doc["runs"])
@@ -277,3 +281,17 @@ def test_the_committed_cross_law_page_is_what_its_json_renders_to() -> None:
                           "--check", "docs/studies/cross_law"], cwd=root, capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="numpy's x86-64 targets")
+def test_provenance_names_the_numpy_kernels_that_ran() -> None:
+    """numpy dispatches its float64 sin, tanh, power, ... by the CPU, as
+    NPY_DISABLE_CPU_FEATURES leaves it: with the AVX2 and AVX-512 groups off, every one
+    runs its baseline kernel, on any x86-64 CPU (numpy 2.4 names it baseline(X86_V2)): one
+    target, the baseline."""
+    code = "from nh_mj.studies.engine import numpy_kernels; print(numpy_kernels())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env={**os.environ, "NPY_DISABLE_CPU_FEATURES":
+                                          "X86_V3 X86_V4"})
+    kernels = out.stdout.strip()
+    assert kernels.startswith("baseline") and "," not in kernels, kernels

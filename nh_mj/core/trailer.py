@@ -42,7 +42,9 @@ states. :meth:`TrailerTrain.singular_margin` measures the distance to the bounda
 
 Every function takes states and inputs with leading batch axes (...) and returns the same
 batch shape; they accept complex arrays (for complex-step derivatives), the domain check
-then reading the real parts.
+then reading the real parts. Integer powers are written as products: numpy's pow of an
+array (with AVX-512, its own SIMD kernel) and of a scalar (libm's) round differently, and
+products round alike on every CPU, so a batch of states gives its single rows bit for bit.
 """
 
 from __future__ import annotations
@@ -187,12 +189,14 @@ class TrailerTrain:
         last = self.unit_poses(q)[..., -1, :]
         kappa, cphi, th = self._curvatures(q)
         t, sec = np.tan(th), 1.0 / np.cos(th)
+        sec2 = sec * sec
+        sec3 = sec2 * sec
         if self.k == 1:
-            middle = [kappa[..., 0] * sec**3]
+            middle = [kappa[..., 0] * sec3]
         else:
             k1, k2 = kappa[..., 0], kappa[..., 1]
-            dk2 = (k1 / cphi[..., 1] - k2) / (cphi[..., 1] ** 2 * self.d[1])
-            middle = [sec**4 * (dk2 + 3.0 * k2**2 * t), k2 * sec**3]
+            dk2 = (k1 / cphi[..., 1] - k2) / (cphi[..., 1] * cphi[..., 1] * self.d[1])
+            middle = [sec2 * sec2 * (dk2 + 3.0 * k2 * k2 * t), k2 * sec3]
         return np.stack([last[..., 1], *middle, t, -last[..., 0]], axis=-1)
 
     def from_chained(self, x: ArrayLike) -> Array:
@@ -204,13 +208,15 @@ class TrailerTrain:
             raise ValueError(f"chained state needs last axis {self.n}, got shape {x.shape}")
         th = np.arctan(x[..., -2])
         c = np.cos(th)
+        c2 = c * c
         if self.k == 1:
-            phis = [np.arctan(self.d[0] * x[..., 1] * c**3)]
+            phis = [np.arctan(self.d[0] * x[..., 1] * (c2 * c))]
         else:
-            k2 = x[..., 2] * c**3
+            k2 = x[..., 2] * (c2 * c)
             phi2 = np.arctan(self.d[1] * k2)
-            dk2 = x[..., 1] * c**4 - 3.0 * k2**2 * np.tan(th)
-            k1 = np.cos(phi2) * (self.d[1] * dk2 * np.cos(phi2) ** 2 + k2)
+            cp2 = np.cos(phi2)
+            dk2 = x[..., 1] * (c2 * c2) - 3.0 * k2 * k2 * np.tan(th)
+            k1 = cp2 * (self.d[1] * dk2 * (cp2 * cp2) + k2)
             phis = [np.arctan(self.d[0] * k1), phi2]
         theta = [th]
         for p in reversed(phis):
@@ -222,33 +228,38 @@ class TrailerTrain:
         """(c, a, b) with u1 = c v0 and u2 = a v0 + b ω0 at the state q in D."""
         kappa, cphi, th = self._curvatures(q)
         t, sec = np.tan(th), 1.0 / np.cos(th)
+        sec2 = sec * sec
+        sec3 = sec2 * sec
         # Per unit v0 (and ω0 = 0): unit speeds, heading rates θ̇_i = κ_i v_i (rad/s).
         speeds = np.cumprod(cphi, axis=-1)
         c = speeds[..., -1] * np.cos(th)
         rate = kappa * speeds
-        s1 = 1.0 / cphi[..., 0] ** 2
+        s1 = 1.0 / (cphi[..., 0] * cphi[..., 0])
         # κ1 = tan φ1 / d1, φ̇1 = ω0 − θ̇1: dκ1/dt = s1 (ω0 − θ̇1) / d1.
         dk1_v, dk1_w = -s1 * rate[..., 0] / self.d[0], s1 / self.d[0]
         if self.k == 1:
             # x2 = κ1 sec³θ1: ẋ2 = sec³θ1 (dκ1/dt + 3 κ1 tan θ1 θ̇1).
-            a = sec**3 * (dk1_v + 3.0 * kappa[..., 0] * t * rate[..., 0])
-            return c, a, sec**3 * dk1_w
+            a = sec3 * (dk1_v + 3.0 * kappa[..., 0] * t * rate[..., 0])
+            return c, a, sec3 * dk1_w
         k1, k2 = kappa[..., 0], kappa[..., 1]
         c2, d2 = cphi[..., 1], self.d[1]
         t2 = k2 * d2                                        # tan φ2
         dphi2 = rate[..., 0] - rate[..., 1]                 # φ̇2 = θ̇1 − θ̇2
-        dk2 = dphi2 / (c2**2 * d2)                          # dκ2/dt
+        c2sq = c2 * c2
+        c2cu = c2sq * c2
+        dk2 = dphi2 / (c2sq * d2)                           # dκ2/dt
         # κ2' = (κ1 sec³φ2 − κ2 sec²φ2)/d2 and its time derivative (ω0 only through κ1).
-        k2p = (k1 / c2**3 - k2 / c2**2) / d2
-        dk2p_v = (3.0 * k1 * t2 * dphi2 / c2**3 + dk1_v / c2**3
-                  - 2.0 * k2 * t2 * dphi2 / c2**2 - dk2 / c2**2) / d2
-        dk2p_w = dk1_w / (c2**3 * d2)
+        k2p = (k1 / c2cu - k2 / c2sq) / d2
+        dk2p_v = (3.0 * k1 * t2 * dphi2 / c2cu + dk1_v / c2cu
+                  - 2.0 * k2 * t2 * dphi2 / c2sq - dk2 / c2sq) / d2
+        dk2p_w = dk1_w / (c2cu * d2)
         # x2 = sec⁴θ2 w, w = κ2' + 3 κ2² tan θ2:
         # ẋ2 = sec⁴θ2 (4 tan θ2 θ̇2 w + dκ2'/dt + 6 κ2 tan θ2 dκ2/dt + 3 κ2² sec²θ2 θ̇2).
-        w = k2p + 3.0 * k2**2 * t
-        a = sec**4 * (4.0 * t * rate[..., 1] * w + dk2p_v + 6.0 * k2 * t * dk2
-                      + 3.0 * k2**2 * sec**2 * rate[..., 1])
-        return c, a, sec**4 * dk2p_w
+        sec4 = sec2 * sec2
+        w = k2p + 3.0 * k2 * k2 * t
+        a = sec4 * (4.0 * t * rate[..., 1] * w + dk2p_v + 6.0 * k2 * t * dk2
+                    + 3.0 * k2 * k2 * sec2 * rate[..., 1])
+        return c, a, sec4 * dk2p_w
 
     def chained_inputs(self, q: ArrayLike, v: ArrayLike) -> Array:
         """Chained inputs u = (u1, u2) at state q in D under the tractor input

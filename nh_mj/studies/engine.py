@@ -44,8 +44,8 @@ RUN_FIELDS = ("description", "kind", "count", "expect_time_s", "wall_time_s")
 STUDY_FIELDS = ("file", "description", "short", "digest")
 """The fields of study.json's ``study`` that prose placeholders may read."""
 PROVENANCE_FIELDS = ("git_revision", "git_dirty", "nh_mj", "mujoco", "numpy", "python",
-                     "machine", "processor", "cpu_model", "cpus", "system", "started",
-                     "wall_time_s")
+                     "machine", "processor", "cpu_model", "cpus", "system",
+                     "numpy_kernels", "started", "wall_time_s")
 """The fields of study.json's ``provenance`` (all of them readable by placeholders)."""
 
 
@@ -209,6 +209,24 @@ def _cpu_model() -> str | None:
     return None
 
 
+_KERNEL_FUNCTIONS = "^(sin|cos|tanh|exp|power|arctan2)$"
+"""numpy functions the laws' vectorised forms use whose SIMD kernel depends on the CPU."""
+
+
+def numpy_kernels() -> str | None:
+    """The SIMD targets numpy dispatches its float64 sin, cos, tanh, exp, power and
+    arctan2 to on this machine (e.g. ``X86_V4``: AVX-512; ``X86_V3``: AVX2), as
+    NPY_DISABLE_CPU_FEATURES leaves them. Their results differ by ulps between targets,
+    which can decide a saturated start's outcome (docs/sweeps.md)."""
+    try:
+        from numpy.lib.introspect import opt_func_info
+    except ImportError:
+        return None
+    targets = {sig["current"] for by_sig in opt_func_info(
+        func_name=_KERNEL_FUNCTIONS, signature="float64").values() for sig in by_sig.values()}
+    return ", ".join(sorted(targets)) or None
+
+
 def provenance() -> dict[str, Any]:
     """Where and with what the numbers were made: the git revision (and whether tracked
     files differed from it), the versions, the machine."""
@@ -223,7 +241,8 @@ def provenance() -> dict[str, Any]:
             "nh_mj": nh_mj.__version__, "mujoco": mujoco.__version__,
             "numpy": numpy.__version__, "python": platform.python_version(),
             "machine": platform.machine(), "processor": platform.processor(),
-            "cpu_model": _cpu_model(), "cpus": os.cpu_count(), "system": platform.system()}
+            "cpu_model": _cpu_model(), "cpus": os.cpu_count(), "system": platform.system(),
+            "numpy_kernels": numpy_kernels()}
 
 
 def run_study(study: Study, runs_dir: Path, *, short: bool = False, workers: int = 1,

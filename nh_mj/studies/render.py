@@ -101,10 +101,14 @@ def _provenance(p: Mapping[str, Any], doc_file: str) -> str:
     rev = p["git_revision"] or "unknown"
     dirty = " with local changes" if p["git_dirty"] else ""
     cpu = p["cpu_model"] or p["processor"] or "CPU model unknown"
+    # recorded since numpy's kernels were found to decide saturated starts (older pages
+    # lack it)
+    kernels = (f", numpy's SIMD kernels {p['numpy_kernels']}" if p.get("numpy_kernels")
+               else "")
     return (f"Made by `nh-mj study {doc_file}` at git revision `{rev[:12]}`{dirty}, "
             f"nh_mj {p['nh_mj']}, MuJoCo {p['mujoco']}, numpy {p['numpy']}, Python "
-            f"{p['python']}, on {p['system']} {p['machine']} ({cpu}, {p['cpus']} CPUs); "
-            f"started {p['started']}, {_num(p['wall_time_s'])} s in all.")
+            f"{p['python']}, on {p['system']} {p['machine']} ({cpu}, {p['cpus']} "
+            f"CPUs{kernels}); started {p['started']}, {_num(p['wall_time_s'])} s in all.")
 
 
 def _probe_block(block: Mapping[str, Any], ctx: Mapping[str, Any]) -> list[str]:
