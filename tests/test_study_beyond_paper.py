@@ -27,12 +27,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from study_pages import block, short_form
 
 from nh_mj.cli import main
 from nh_mj.io.axis_labels import axis_label
 from nh_mj.studies.claims import HOLDS, judge
 from nh_mj.studies.probes import run_probe
-from nh_mj.studies.render import check, render
+from nh_mj.studies.render import check
 from nh_mj.studies.spec import StudyError, load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,12 +53,9 @@ def study():
     return load_study(STUDY)
 
 
-def _block(doc: dict, block_id: str) -> dict:
-    return next(b for b in doc["runs"] if b["id"] == block_id)
-
 
 def _row(doc: dict, block_id: str, law: str) -> dict:
-    return next(r for r in _block(doc, block_id)["rows"] if r["law"] == law)
+    return next(r for r in block(doc, block_id)["rows"] if r["law"] == law)
 
 
 def _plan(study, block_id: str):
@@ -100,16 +98,7 @@ def test_two_codes_on_one_run_agree(committed: dict) -> None:
 
 
 def test_short_form_end_to_end(tmp_path: Path, capsys) -> None:
-    out = tmp_path / "page"
-    code = main(["study", str(STUDY), "--short", "--out", str(out),
-                 "--runs", str(tmp_path / "runs")])
-    assert code == 0, capsys.readouterr().err
-    doc = json.loads((out / "study.json").read_text())
-    assert doc["study"]["short"] is True
-    assert all(b["rows"] for b in doc["runs"])
-    assert (out / "study.md").read_text() == render(doc)
-    capsys.readouterr()
-    assert main(["study", str(STUDY), "--check", str(out)]) == 0, capsys.readouterr().err
+    doc, _page = short_form(STUDY, tmp_path, capsys)
     verdicts = {c["id"]: c["verdict"] for c in doc["claims"]}
     # what the first second decides: the window acts at once at 12 V, never at 48 V
     for cid in ("supply_held_12v", "window_is_not_the_clip", "window_idle_48v",
@@ -224,8 +213,8 @@ def test_a_figure_is_drawn_from_the_json_and_its_absence_fails_the_check(
     assert check(page) == []
     # a figure with one law's rows diverged draws them at the top edge, in the legend
     doc = copy.deepcopy(committed)
-    block = _block(doc, "ellipse_headings")
-    for row in block["rows"][:2]:
+    headings = block(doc, "ellipse_headings")
+    for row in headings["rows"][:2]:
         row["status"], row["metrics"]["max_e"] = "diverged", None
     from nh_mj.studies.figures import draw_figures
 

@@ -32,8 +32,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from study_pages import block, short_form
 
-from nh_mj.cli import main
 from nh_mj.studies.claims import FAILS, HOLDS, NOT_JUDGED, judge
 from nh_mj.studies.engine import _compare_point
 from nh_mj.studies.probes import PROBES, run_probe
@@ -58,9 +58,6 @@ def committed() -> dict:
 def study():
     return load_study(STUDY)
 
-
-def _block(doc: dict, block_id: str) -> dict:
-    return next(b for b in doc["runs"] if b["id"] == block_id)
 
 
 def _plan(study, block_id: str):
@@ -97,16 +94,7 @@ def test_the_committed_verdicts_follow_from_the_committed_rows(committed: dict) 
 
 def test_short_form_end_to_end(tmp_path: Path, capsys) -> None:
     """CI's short form (its cost is a benchmark's business, not a test's)."""
-    out = tmp_path / "page"
-    code = main(["study", str(STUDY), "--short", "--out", str(out),
-                 "--runs", str(tmp_path / "runs")])
-    assert code == 0, capsys.readouterr().err
-    doc = json.loads((out / "study.json").read_text())
-    assert doc["study"]["short"] is True
-    assert all(b["rows"] for b in doc["runs"])
-    assert (out / "study.md").read_text() == render(doc)
-    capsys.readouterr()
-    assert main(["study", str(STUDY), "--check", str(out)]) == 0, capsys.readouterr().err
+    doc, _page = short_form(STUDY, tmp_path, capsys)
     verdicts = {c["id"]: c["verdict"] for c in doc["claims"]}
     assert set(verdicts.values()) <= {HOLDS, FAILS, NOT_JUDGED}
     # what does not depend on the run's length: the LMI, Remark 8, the structure
@@ -122,7 +110,7 @@ def test_a_sample_of_committed_numbers_reproduces(committed: dict, study,
     each against its committed values within the tolerances of the module docstring."""
     plan = _plan(study, "derivatives")
     assert isinstance(plan, ProbePlan)
-    for row in _block(committed, "derivatives")["rows"]:
+    for row in block(committed, "derivatives")["rows"]:
         status, _, values = run_probe(plan.probe, plan.scenario, row["law"])
         assert status == row["status"]
         for name, was in row["metrics"].items():
@@ -132,7 +120,7 @@ def test_a_sample_of_committed_numbers_reproduces(committed: dict, study,
                 assert values[name] == pytest.approx(was, rel=REL_STEP), (row["law"], name)
 
     plan = _plan(study, "lyapunov_20hz")
-    (row,) = _block(committed, "lyapunov_20hz")["rows"]
+    (row,) = block(committed, "lyapunov_20hz")["rows"]
     status, _, values = run_probe(plan.probe, plan.scenario, row["law"])
     assert status == row["status"] == "completed"
     was = row["metrics"]
@@ -148,7 +136,7 @@ def test_a_sample_of_committed_numbers_reproduces(committed: dict, study,
     rows = _compare_point((plan.scenarios[k], plan.sources[k], ["fu2018"],
                            tmp_path / "b_rate",
                            plan.file, plan.points[k], ["max_e", "peak_V_asked"]))
-    (was,) = [r for r in _block(committed, "b_rate")["rows"]
+    (was,) = [r for r in block(committed, "b_rate")["rows"]
               if r["law"] == "fu2018" and r["point"]["controller.rate"] == 20.0]
     (now,) = rows
     assert now["status"] == was["status"] == "completed"

@@ -16,13 +16,13 @@ import json
 from pathlib import Path
 
 import pytest
+from study_pages import short_form
 
 from nh_mj.cli import main
 from nh_mj.core.metric_set import Records, expect_time, offline_values
 from nh_mj.run.loop import run_closed_loop
 from nh_mj.run.resolve import resolve
 from nh_mj.studies.claims import judge
-from nh_mj.studies.render import render
 from nh_mj.studies.spec import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,14 +49,9 @@ def test_the_committed_verdicts_follow_from_the_committed_rows(committed: dict) 
 
 
 def test_short_form_end_to_end(tmp_path: Path, capsys) -> None:
-    out = tmp_path / "page"
-    code = main(["study", str(STUDY), "--short", "--out", str(out),
-                 "--runs", str(tmp_path / "runs")])
-    assert code == 0, capsys.readouterr().err
-    doc = json.loads((out / "study.json").read_text())
+    doc, page = short_form(STUDY, tmp_path, capsys)
     assert [b["count"] for b in doc["runs"]] == [4, 4]
-    assert (out / "study.md").read_text() == render(doc)
-    assert "How the runs ended: fu2018 2 runs" in (out / "study.md").read_text()
+    assert "How the runs ended: fu2018 2 runs" in page
 
 
 @pytest.mark.parametrize("law", ["fu2018", "fu2018_bounded"])
