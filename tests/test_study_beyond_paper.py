@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -211,16 +212,30 @@ def test_a_figure_is_drawn_from_the_json_and_its_absence_fails_the_check(
     assert len(problems) == 1 and "figures/ellipse_headings.png" in problems[0]
     assert main(["study", str(STUDY), "--render", str(page)]) == 0
     assert check(page) == []
-    # a figure with one law's rows diverged draws them at the top edge, in the legend
+    # a figure with rows diverged draws them as gaps in their lines and as markers at the
+    # top edge, in the legend with their count
     doc = copy.deepcopy(committed)
     headings = block(doc, "ellipse_headings")
-    for row in headings["rows"][:2]:
+    gone = headings["rows"][:2]
+    for row in gone:
         row["status"], row["metrics"]["max_e"] = "diverged", None
-    from nh_mj.studies.figures import draw_figures
+    from nh_mj.studies.figures import draw_figures, figure_of, x_key
 
     paths = draw_figures(doc, tmp_path / "drawn")
     assert sorted(p.name for p in paths) == sorted(f"{f['id']}.png"
                                                    for f in doc["study"]["figures"])
+    (spec,) = [f for f in doc["study"]["figures"] if f["run"] == "ellipse_headings"]
+    fig = figure_of(spec, doc)
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "diverged: at the top edge, in its line's colour (2 runs)" in labels
+    key = x_key(spec, headings)
+    for row in gone:
+        (line,) = [ln for ln in ax.get_lines() if ln.get_label().split(",")[0] == row["law"]]
+        x, y = line.get_xdata(), line.get_ydata()
+        assert math.isnan(y[list(x).index(row["point"][key])])  # a gap at its x
+    (marks,) = ax.collections
+    assert len(marks.get_offsets()) == len(gone)
 
 
 def test_axis_labels_are_physical_names() -> None:

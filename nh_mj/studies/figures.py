@@ -73,7 +73,9 @@ def _splitting_keys(block: Mapping[str, Any], key: str) -> list[str]:
     return others if any(len(c) > 1 for c in seen.values()) else []
 
 
-def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None:
+def figure_of(figure: Mapping[str, Any], doc: Mapping[str, Any]) -> Any:
+    """The matplotlib Figure of one ``figures:`` entry of a study.json document (the
+    caller saves and closes it)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -128,8 +130,7 @@ def _draw(figure: Mapping[str, Any], doc: Mapping[str, Any], path: Path) -> None
     ax.set_title(textwrap.fill(f"{block['id']}: {block['description']}", 90), fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.legend(loc="outside lower center", ncol=2, fontsize=7)
-    fig.savefig(path, dpi=100, metadata={"Software": None})
-    plt.close(fig)
+    return fig
 
 
 def draw_figures(doc: Mapping[str, Any], folder: Path) -> list[Path]:
@@ -139,6 +140,10 @@ def draw_figures(doc: Mapping[str, Any], folder: Path) -> list[Path]:
     for figure in figures:
         path = folder / figure_file(figure)
         path.parent.mkdir(parents=True, exist_ok=True)
-        _draw(figure, doc, path)
+        fig = figure_of(figure, doc)  # (it selects the Agg backend before pyplot loads)
+        fig.savefig(path, dpi=100, metadata={"Software": None})
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
         paths.append(path)
     return paths
