@@ -1,4 +1,4 @@
-"""Helpers of the tests of committed study pages (tests/test_study_*.py): run a study's
+"""Helpers of the study tests (tests/test_study*.py): run a study's
 short form end to end, and read a study.json document's blocks."""
 
 from __future__ import annotations

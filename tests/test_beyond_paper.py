@@ -491,9 +491,13 @@ def test_bounded_matches_fu2018_on_mujoco_when_nothing_saturates():
     assert gap <= accuracy * floor
 
 
-def _early_run(scenario, kind: str, until: float) -> list:
-    """The law's steps of the scenario's first ``until`` s (its run cut there)."""
-    return _run(scenario.model_copy(update={"duration": until}), kind)
+def _early_run(data: dict, kind: str, until: float) -> list:
+    """The law's steps over the first ``until`` s of the scenario document ``data`` (its
+    run cut there, without its error bounds, which judge later windows; the document
+    validated again as a file would be)."""
+    expect = {**data.get("expect", {}), "max_error": []}
+    return _run(parse_scenario({**data, "duration": until, "expect": expect}, "early.yaml"),
+                kind)
 
 
 def test_large_initial_error_converges_where_the_paper_is_outside_its_proof():
@@ -514,7 +518,7 @@ def test_large_initial_error_converges_where_the_paper_is_outside_its_proof():
     _check_clamp_record(setup.controller, steps, 48.0)
     assert _max_e(steps, 15.0) < 1e-2
     assert np.max(np.abs([s.I for s in steps])) <= 10.0 + 0.01
-    paper = _early_run(scenario, "fu2018", 1.0)
+    paper = _early_run(_data("large_initial_error"), "fu2018", 1.0)
     assert np.max(np.abs([s.V for s in paper])) > 48.0  # the supply
     assert np.max(np.abs([s.I for s in paper])) > 10.0  # the limit it does not know
 
@@ -541,7 +545,7 @@ def test_ellipse_ratio2_converges_from_heading_errors_up_to_half_pi(heading):
     steps = _run(scenario)
     assert _max_e(steps, 8.0) < 3e-3
     if abs(heading) == math.pi / 2:
-        paper = _early_run(scenario, "fu2018", 1.0)
+        paper = _early_run(data, "fu2018", 1.0)
         assert np.max(np.abs([s.V for s in paper])) > 48.0
 
 

@@ -90,6 +90,12 @@ BAD = {
         _paper(reference={"kind": "tabulated", "pose0": [2.0, 0.0, 0.0], "t": [0, 1, 2, 3],
                           "u1d": [1, 1, 1, 1], "u2d": [0, 0, 0, 0]}),
         "duration: 20 s is longer than the reference table (reference.t ends at 3 s)"),
+    "error window after the run": (_paper(duration=5.0),
+                                   "expect.max_error[0].after: 8 s is after the end of the run "
+                                   "(duration = 5 s); lower it or lengthen duration"),
+    "disturbance after the run": (
+        _paper(disturbances=[{"kind": "push", "t": 30.0, "force": [1, 0]}]),
+        "disturbances[0].t: 30 s is after the end of the run (duration = 20 s)"),
     "timestep too large": (_paper(physics={"timestep": 1.0}, controller={"rate": 1.0}),
                            "physics.timestep: must be <= 0.01, got 1.0"),
     "not a mapping": ("- 1\n- 2\n", "must be a YAML mapping"),

@@ -32,7 +32,8 @@ def test_paper_scenario_converges(record_property):
     t = run.t
     assert np.max(emag[t >= 5.0]) < 1e-2
     assert np.max(emag[t >= 15.0]) < 1e-6
-    # The measurements of docs/theory.md §8: 1e-2 at ~3.3 s, 1e-3 at ~4.9 s, peak |V| ≈ 17.6 V.
+    # As measured (docs/studies/paper_claims/study.md, block supply, reports the same run's
+    # settling_1e3 and peak ask): 1e-2 at ~3.3 s, 1e-3 at ~4.9 s, peak |V| ≈ 17.6 V.
     assert metrics.settling_1e2 == pytest.approx(3.3, abs=0.2)
     assert metrics.settling_1e3 == pytest.approx(4.9, abs=0.2)
     assert metrics.peak_V == pytest.approx(17.6, abs=0.2)
@@ -125,7 +126,8 @@ def _steady_error_with_wrong_back_emf(factor: float, ctrl) -> float:
 def test_twenty_percent_wrong_back_emf_leaves_a_steady_error(factor, documented,
                                                              record_property):
     """A known weakness of the non-adaptive law: a back-EMF constant 20 % off leaves a steady
-    position error (documented: 0.138 m for Ka +20 %, 0.129 m for −20 %).
+    position error (measured: 0.138 m for Ka +20 %, 0.129 m for −20 %; block c_mismatch of
+    docs/studies/paper_claims/study.md reports the same runs).
 
     Pinned against the closed loop's equilibrium, solved from the law's equations
     (:func:`_steady_error_with_wrong_back_emf`), at rel 2e-5: what is left of the transient

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from study_pages import short_form
 
 from nh_mj.cli import main
 from nh_mj.studies import template
@@ -244,24 +245,15 @@ def test_the_page_is_a_pure_function_of_the_json() -> None:
 
 
 def test_cross_law_short_form_end_to_end_and_its_check(tmp_path: Path, capsys) -> None:
+    doc, page = short_form(CROSS_LAW, tmp_path, capsys)
     out = tmp_path / "page"
-    code = main(["study", str(CROSS_LAW), "--short", "--out", str(out),
-                 "--runs", str(tmp_path / "runs")])
-    assert code == 0, capsys.readouterr().err
-    doc = json.loads((out / "study.json").read_text())
-    assert doc["study"]["short"] is True
     assert {"git_revision", "nh_mj", "mujoco", "numpy", "machine", "processor",
             "cpu_model", "numpy_kernels"} <= set(doc["provenance"])
-    assert f"numpy's SIMD kernels {doc['provenance']['numpy_kernels']}" in (
-        out / "study.md").read_text()
+    if doc["provenance"]["numpy_kernels"] is not None:  # (numpy >= 2.1 tells them)
+        assert f"numpy's SIMD kernels {doc['provenance']['numpy_kernels']}" in page
     assert [r["id"] for r in doc["runs"]] == ["heading_48v", "heading_24v", "far_start",
                                               "ka_mismatch"]
-    assert all(r["rows"] for r in doc["runs"])
     assert {c["verdict"] for c in doc["claims"]} <= {HOLDS, FAILS, NOT_JUDGED}
-    page = (out / "study.md").read_text()
-    assert page == render(doc)
-    capsys.readouterr()
-    assert main(["study", str(CROSS_LAW), "--check", str(out)]) == 0, capsys.readouterr().err
     (out / "study.md").write_text(page.replace("## Claims", "## Claims (edited)"))
     assert main(["study", str(CROSS_LAW), "--check", str(out)]) == 1
     assert "differs from what study.json renders to" in capsys.readouterr().err
@@ -283,15 +275,28 @@ def test_the_committed_cross_law_page_is_what_its_json_renders_to() -> None:
     assert res.returncode == 0, res.stderr
 
 
-@pytest.mark.skipif(platform.machine() != "x86_64", reason="numpy's x86-64 targets")
+def _kernels(disabled: str) -> str:
+    """numpy_kernels() in a fresh process with NPY_DISABLE_CPU_FEATURES = ``disabled``."""
+    code = "from nh_mj.studies.engine import numpy_kernels; print(numpy_kernels() or '')"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, env={**os.environ, "NPY_DISABLE_CPU_FEATURES": disabled}
+                          ).stdout.strip()
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64" or not _kernels(""),
+                    reason="numpy's x86-64 targets, as numpy >= 2.1 tells them")
 def test_provenance_names_the_numpy_kernels_that_ran() -> None:
     """numpy dispatches its float64 sin, tanh, power, ... by the CPU, as
-    NPY_DISABLE_CPU_FEATURES leaves it: with the AVX2 and AVX-512 groups off, every one
+    NPY_DISABLE_CPU_FEATURES leaves it. With the AVX2 and AVX-512 groups off, every one
     runs its baseline kernel, on any x86-64 CPU (numpy 2.4 names it baseline(X86_V2)): one
-    target, the baseline."""
-    code = "from nh_mj.studies.engine import numpy_kernels; print(numpy_kernels())"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, env={**os.environ, "NPY_DISABLE_CPU_FEATURES":
-                                          "X86_V3 X86_V4"})
-    kernels = out.stdout.strip()
-    assert kernels.startswith("baseline") and "," not in kernels, kernels
+    target. With the AVX-512 group off, none runs an AVX-512 (X86_V4) kernel, on any CPU:
+    they run the AVX2 (X86_V3) or baseline ones, which .ci/run relies on. With nothing off,
+    some run X86_V4 exactly when the CPU has the AVX-512 subset numpy's X86_V4 needs
+    (/proc/cpuinfo's flags avx512f, cd, vl, bw, dq)."""
+    baseline = _kernels("X86_V3 X86_V4")
+    assert baseline.startswith("baseline") and "," not in baseline, baseline
+    no_v4 = set(_kernels("X86_V4").split(", "))
+    assert no_v4 <= {"X86_V3", baseline}, no_v4
+    flags = set(Path("/proc/cpuinfo").read_text().split())
+    has_v4 = {f"avx512{x}" for x in ("f", "cd", "vl", "bw", "dq")} <= flags
+    assert ("X86_V4" in _kernels("").split(", ")) == has_v4

@@ -54,7 +54,6 @@ def study():
     return load_study(STUDY)
 
 
-
 def _row(doc: dict, block_id: str, law: str) -> dict:
     return next(r for r in block(doc, block_id)["rows"] if r["law"] == law)
 
@@ -236,6 +235,10 @@ def test_a_figure_is_drawn_from_the_json_and_its_absence_fails_the_check(
         assert math.isnan(y[list(x).index(row["point"][key])])  # a gap at its x
     (marks,) = ax.collections
     assert len(marks.get_offsets()) == len(gone)
+    from matplotlib.colors import to_hex
+
+    colour = {ln.get_label().split(",")[0]: to_hex(ln.get_color()) for ln in ax.get_lines()}
+    assert [to_hex(c) for c in marks.get_facecolors()] == [colour[r["law"]] for r in gone]
 
 
 def test_axis_labels_are_physical_names() -> None:

@@ -59,7 +59,6 @@ def study():
     return load_study(STUDY)
 
 
-
 def _plan(study, block_id: str):
     return next(p for p in study.full if p.block.id == block_id)
 
@@ -225,3 +224,22 @@ def test_the_lyapunov_probe_refuses_a_law_without_vf() -> None:
     assert status == "refused" and "Vf" in message
     assert set(values) == {q.name for q in PROBES["lyapunov_49"].quantities}
     assert all(v is None for v in values.values())
+
+
+def test_the_supply_figure_tells_its_twelve_lines_apart(committed: dict) -> None:
+    """Six laws on two plants: each law one colour on both plants, each plant one line
+    style and marker, so that no two lines look alike (with ten colours alone they did)."""
+    from matplotlib.colors import to_hex
+
+    from nh_mj.studies.figures import figure_of
+
+    (spec,) = [f for f in committed["study"]["figures"] if f["id"] == "supply"]
+    lines = figure_of(spec, committed).axes[0].get_lines()
+    looks = {ln.get_label(): (to_hex(ln.get_color()), ln.get_linestyle(), ln.get_marker())
+             for ln in lines}
+    assert len(looks) == 12 and len(set(looks.values())) == 12
+    colours: dict = {}
+    for label, (colour, *_) in looks.items():
+        colours.setdefault(label.split(",")[0], set()).add(colour)
+    assert all(len(c) == 1 for c in colours.values()) and len(colours) == 6
+    assert len({c for cs in colours.values() for c in cs}) == 6

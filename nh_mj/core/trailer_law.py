@@ -72,8 +72,8 @@ _GAMMA_SAMPLES = 64  # reference samples over one period for Γ's average D_u
 class _Dual:
     """a + εb with ε² = 0 and a, b complex (numbers, or arrays of one batch shape): the
     value and the derivative along one direction (forward-mode differentiation), with the
-    operations that :meth:`TrailerTrain._u_coefficients` performs (arithmetic, integer
-    powers, sin, cos, tan, as numpy object arrays call them). An object array of duals
+    operations that :meth:`TrailerTrain._u_coefficients` performs (arithmetic, sin, cos,
+    tan, as numpy object arrays call them; it writes powers as products). An object array of duals
     whose parts are (N,) arrays differentiates N states at once."""
 
     __slots__ = ("a", "b")
@@ -131,9 +131,6 @@ class _Dual:
 
     def __rtruediv__(self, o: Any) -> _Dual:
         return _Dual.lift(o) / self
-
-    def __pow__(self, p: int) -> _Dual:
-        return _Dual(self.a**p, p * self.a ** (p - 1) * self.b)
 
     def sin(self) -> _Dual:
         return _Dual(np.sin(self.a), np.cos(self.a) * self.b)

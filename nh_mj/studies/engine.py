@@ -209,13 +209,13 @@ def _cpu_model() -> str | None:
     return None
 
 
-_KERNEL_FUNCTIONS = "^(sin|cos|tanh|exp|power|arctan2)$"
+_KERNEL_FUNCTIONS = "^(sin|cos|tan|tanh|exp|power|arctan|arctan2)$"
 """numpy functions the laws' vectorised forms use whose SIMD kernel depends on the CPU."""
 
 
 def numpy_kernels() -> str | None:
-    """The SIMD targets numpy dispatches its float64 sin, cos, tanh, exp, power and
-    arctan2 to on this machine (e.g. ``X86_V4``: AVX-512; ``X86_V3``: AVX2), as
+    """The SIMD targets numpy dispatches its float64 sin, cos, tan, tanh, exp, power,
+    arctan and arctan2 to on this machine (e.g. ``X86_V4``: AVX-512; ``X86_V3``: AVX2), as
     NPY_DISABLE_CPU_FEATURES leaves them. Their results differ by ulps between targets,
     which can decide a saturated start's outcome (docs/sweeps.md)."""
     try:

@@ -1,7 +1,8 @@
 """Fu et al.'s actuator level (48) with online estimates of the motor constants Ka and R.
 
 The paper's law needs the back-EMF constant Ka and the resistance R of each motor: with
-Ka 20 % wrong the law leaves a steady tracking error of ~0.13 m (docs/theory.md §8),
+Ka 20 % wrong the law leaves a steady tracking error (docs/studies/paper_claims/study.md,
+block c_mismatch; docs/theory.md §8 explains it),
 since the current loop then settles at ζ = K̃a ω / Λ ≠ 0. This law replaces them by
 estimates K̂a, R̂ (one each per motor) in
 
