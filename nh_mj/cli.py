@@ -79,8 +79,12 @@ def cmd_schema(_args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _value(value: float | None) -> str:
-    return "not measured (the run stopped early)" if value is None else f"{value:.3e}"
+def _value(value: float | None, status: str) -> str:
+    """A check's value; None: a run that stopped early, or a window after its end."""
+    if value is not None:
+        return f"{value:.3e}"
+    return ("not measured (no record in this window: it begins after the run's end)"
+            if status == "completed" else "not measured (the run stopped early)")
 
 
 def _print_summary(result) -> None:
@@ -96,7 +100,7 @@ def _print_summary(result) -> None:
             print(f"  {key:<{width}}  {value}")
     for c in result.checks:
         mark = "ok  " if c.passed else "FAIL"
-        print(f"  [{mark}] {c.name}: {_value(c.value)} (bound {c.bound:.3e})")
+        print(f"  [{mark}] {c.name}: {_value(c.value, result.status)} (bound {c.bound:.3e})")
     if result.video is not None:
         print(f"  video: {result.video} ({result.frames} frames)")
     print(f"  run folder: {result.out_dir}")
@@ -170,7 +174,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _fail(f"{path}: {result.status}: {result.message}; the run so far is in "
                      f"{out_dir}", EXIT_FAILED)
     if args.check and not all(c.passed for c in result.checks):
-        failed = "; ".join(f"{c.name} = {_value(c.value)} > {c.bound:.3e}"
+        failed = "; ".join(f"{c.name} = {_value(c.value, result.status)} > {c.bound:.3e}"
                            for c in result.checks if not c.passed)
         return _fail(f"{path}: expect: {failed}", EXIT_FAILED)
     return EXIT_OK

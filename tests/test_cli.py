@@ -90,9 +90,6 @@ BAD = {
         _paper(reference={"kind": "tabulated", "pose0": [2.0, 0.0, 0.0], "t": [0, 1, 2, 3],
                           "u1d": [1, 1, 1, 1], "u2d": [0, 0, 0, 0]}),
         "duration: 20 s is longer than the reference table (reference.t ends at 3 s)"),
-    "error window after the run": (_paper(duration=5.0),
-                                   "expect.max_error[0].after: 8 s is after the end of the run "
-                                   "(duration = 5 s); lower it or lengthen duration"),
     "disturbance after the run": (
         _paper(disturbances=[{"kind": "push", "t": 30.0, "force": [1, 0]}]),
         "disturbances[0].t: 30 s is after the end of the run (duration = 20 s)"),
@@ -149,6 +146,17 @@ def test_check_fails_when_a_bound_is_not_met(tmp_path):
     assert res.returncode == 1 and "expect: max |e| for t >= 2 s" in res.stderr
     res = nh_mj("run", str(_write(tmp_path, data)), "--out", str(tmp_path / "r"))
     assert res.returncode == 0  # without --check the bound is reported, not enforced
+
+
+def test_a_check_whose_window_begins_after_the_run_says_so(tmp_path):
+    """A completed run judged over t >= 8 s that ends at 0.5 s: the check is not measured
+    because its window is empty, not because the run stopped (it did not)."""
+    data = _paper(duration=0.5)
+    data["render"] = {"enabled": False}
+    res = nh_mj("run", str(_write(tmp_path, data)), "--out", str(tmp_path / "r"), "--check")
+    assert res.returncode == 1, res.stderr
+    assert "it begins after the run's end" in res.stdout + res.stderr
+    assert "stopped early" not in res.stdout + res.stderr
 
 
 def test_run_writes_summary_and_plots(tmp_path):

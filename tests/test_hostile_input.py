@@ -166,3 +166,22 @@ def test_yaml_12_floats_are_numbers_not_strings(tmp_path):
     assert data == {"a": 1e4, "b": 1e4, "c": 3e-3, "d": [-250.0, 5.0], "e": "settling_1e2",
                     "f": "1e", "g": 12}
     assert all(isinstance(data[k], float) for k in "abc")
+
+
+def test_a_sweep_whose_base_fails_a_check_across_sections_is_one_line(tmp_path):
+    """`set` shortens the run below the base's disturbance (payload_step at 6 s): the base
+    fails a check across sections, which was a traceback; now one line, exit 2, naming the
+    file, the field and the fix."""
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump({
+        "description": "a disturbance after the shortened run", "base": "payload_step",
+        "set": {"duration": 0.5, "render.enabled": False},
+        "axes": [{"key": "controller.fu2018.k1", "values": [1.0, 2.0]}]}))
+    res = subprocess.run([sys.executable, "-m", "nh_mj.cli", "sweep", str(path), "--workers",
+                          "1", "--quiet", "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True, timeout=120)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    assert lines[0] == (f"nh-mj: error: {path} base: disturbances[0].t: 6 s is after the end "
+                        "of the run (duration = 0.5 s); move it into the run or lengthen "
+                        "duration")

@@ -238,15 +238,11 @@ class Scenario(SchemaModel):
             if missing:
                 raise ValueError(f"realism[{i}].kind: {kind!r} works on {missing[0]!r}; add "
                                  f"{{kind: {missing[0]}}} to realism")
-        for i, b in enumerate(self.expect.max_error):
-            if b.after > self.duration:  # its window would hold no record
-                raise ValueError(f"expect.max_error[{i}].after: {b.after:g} s is after the end "
-                                 f"of the run (duration = {self.duration:g} s); lower it or "
-                                 "lengthen duration")
         for i, d in enumerate(self.disturbances):
             if d.t > self.duration:
                 raise ValueError(f"disturbances[{i}].t: {d.t:g} s is after the end of the run "
-                                 f"(duration = {self.duration:g} s)")
+                                 f"(duration = {self.duration:g} s); move it into the run or "
+                                 "lengthen duration")
         if self.sensor_noise is not None and self.controller.perfect_state:
             raise ValueError("sensor_noise: has no effect while controller.perfect_state is "
                              "true; set controller.perfect_state: false")

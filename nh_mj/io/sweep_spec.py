@@ -271,8 +271,11 @@ class Sweep:
             # with the law swept, each run's reference is checked against its own law
             # (scenario(i)), not against the base's
             kinds = () if "controller.kind" in self.keys else None
-            self._base = parse_scenario(copy.deepcopy(self.base_data), f"{self.file} base",
-                                        kinds)
+            try:
+                self._base = parse_scenario(copy.deepcopy(self.base_data),
+                                            f"{self.file} base", kinds)
+            except ScenarioError as exc:  # (a check across sections, after `set`)
+                raise SweepError(exc.file, exc.path, exc.problem) from None
         return self._base
 
 
