@@ -74,12 +74,9 @@ def _splitting_keys(block: Mapping[str, Any], key: str) -> list[str]:
 
 
 def figure_of(figure: Mapping[str, Any], doc: Mapping[str, Any]) -> Any:
-    """The matplotlib Figure of one ``figures:`` entry of a study.json document (the
-    caller saves and closes it)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """The matplotlib Figure of one ``figures:`` entry of a study.json document, outside
+    pyplot (no backend, no global state: the caller saves it, and nothing is to close)."""
+    from matplotlib.figure import Figure
 
     block = next(b for b in doc["runs"] if b["id"] == figure["run"])
     key, metric = x_key(figure, block), figure["metric"]
@@ -102,7 +99,8 @@ def figure_of(figure: Mapping[str, Any], doc: Mapping[str, Any]) -> Any:
             stopped.setdefault(row["status"], []).append((x, name))
             points.append((x, math.nan))  # a gap in its line
     colour = {name: f"C{style[name][0] % 10}" for name in series}
-    fig, ax = plt.subplots(figsize=(9.0, 4.6), layout="constrained")
+    fig = Figure(figsize=(9.0, 4.6), layout="constrained")
+    ax = fig.add_subplot()
     for name, points in series.items():
         points.sort(key=lambda p: p[0])
         k = style[name][1]
@@ -140,10 +138,6 @@ def draw_figures(doc: Mapping[str, Any], folder: Path) -> list[Path]:
     for figure in figures:
         path = folder / figure_file(figure)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig = figure_of(figure, doc)  # (it selects the Agg backend before pyplot loads)
-        fig.savefig(path, dpi=100, metadata={"Software": None})
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+        figure_of(figure, doc).savefig(path, dpi=100, metadata={"Software": None})
         paths.append(path)
     return paths
