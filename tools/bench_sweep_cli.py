@@ -3,10 +3,15 @@
 Times ``nh-mj sweep SWEEP --workers W --out TMP --quiet`` from the command to its exit
 (interpreter start-up, imports, cluster, every chunk, writing the table and the pictures
 included), and reports robot-steps/s (a robot-step: one physics step of one robot, summed
-over the sweep's runs). Beside it, in a fresh process: physics only, ``mujoco.batch``
-stepping N robots of the sweep's base model at constant voltage, one ``Batch.step`` per
-physics step, on one thread (the ceiling a sweep on one thread can reach). The ratio of
-the two is the sweep's fraction of the speed of the physics.
+over the sweep's runs). Beside it, in W fresh processes at once (one per worker, W =
+``--workers``): physics only, ``mujoco.batch`` stepping N robots of the sweep's base model
+at constant voltage, one ``Batch.step`` per physics step, on one thread each; their rates
+summed (the ceiling a sweep on W single-threaded workers can reach: W processes on W
+cores of a VM slow each other, so W times one process's rate would overstate it). The
+ratio of the two is the sweep's fraction of the speed of the physics, and the sweep's
+robot-steps at that rate its physics floor: no revision can take less time, so a
+speed-up against another checkout cannot exceed that checkout's time over the floor
+(printed as its ceiling).
 
 This machine's speed drifts by tens of per cent over minutes (a shared VM), so each timing
 of a sweep is bracketed by a physics measurement before and after it, and its fraction is
@@ -21,7 +26,10 @@ against stepping that chunk (``BatchRun.run``).
 ``--roots`` times the command of other checkouts too (e.g. a ``git worktree`` of an
 earlier revision, its plugin .so built or copied in), interleaved with this one's
 (``--repeats`` rounds, each root once per round), so that the ratios between revisions
-are measured side by side on the same machine under the same load.
+are measured side by side on the same machine under the same load. Each checkout runs its
+own copy of the sweep file (``ROOT/SWEEP``, as that revision shipped it: its chunk size
+included), or this checkout's where it has none; the robot-steps are this file's (the
+runs are the same).
 
     python tools/bench_sweep_cli.py [--sweep sweeps/mismatch_mc.yaml] [--workers 1]
                                     [--roots /path/to/other/checkout ...] [--repeats 1]
@@ -82,12 +90,18 @@ def robot_steps(sweep_file: str) -> int:
                for i in range(sweep.count))
 
 
-def time_sweep(root: Path, sweep_file: str, workers: int) -> float:
+def sweep_file_of(root: Path, sweep: str) -> Path:
+    """The checkout's own copy of the sweep file, else this checkout's."""
+    own = root / sweep
+    return own if own.is_file() else HERE / sweep
+
+
+def time_sweep(root: Path, sweep_file: Path, workers: int) -> float:
     """Wall seconds of the command, from its start to its exit (a failure is fatal)."""
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = subprocess.run(
-            [sys.executable, "-c", _BOOT.format(body=_CLI), str(root), "sweep", sweep_file,
+            [sys.executable, "-c", _BOOT.format(body=_CLI), str(root), "sweep", str(sweep_file),
              "--workers", str(workers), "--out", str(Path(tmp) / "out"), "--quiet"],
             capture_output=True, text=True, cwd=root)
         seconds = time.perf_counter() - t0
@@ -96,11 +110,18 @@ def time_sweep(root: Path, sweep_file: str, workers: int) -> float:
     return seconds
 
 
-def physics_rate(sweep_file: str, n: int, steps: int) -> float:
-    res = subprocess.run([sys.executable, "-c", _BOOT.format(body=_PHYSICS), str(HERE),
-                          sweep_file, str(n), str(steps)], capture_output=True, text=True,
-                         cwd=HERE, check=True)
-    return float(res.stdout.strip().splitlines()[-1])
+def physics_rate(sweep_file: str, n: int, steps: int, processes: int) -> float:
+    """Robot-steps/s of physics alone, summed over ``processes`` run at once."""
+    procs = [subprocess.Popen([sys.executable, "-c", _BOOT.format(body=_PHYSICS), str(HERE),
+                               sweep_file, str(n), str(steps)], stdout=subprocess.PIPE,
+                              text=True, cwd=HERE) for _ in range(processes)]
+    rates = []
+    for proc in procs:
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            raise SystemExit(f"the physics measurement failed (exit {proc.returncode})")
+        rates.append(float(out.strip().splitlines()[-1]))
+    return sum(rates)
 
 
 def build_share(sweep_file: str, n: int) -> tuple[float, float]:
@@ -124,6 +145,13 @@ def build_share(sweep_file: str, n: int) -> tuple[float, float]:
     return built, time.perf_counter() - t0
 
 
+def _chunk(file: Path) -> str:
+    """'chunk N' of a sweep file (its robots per task)."""
+    import yaml
+
+    return f"chunk {yaml.safe_load(file.read_text()).get('chunk', 'default')}"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sweep", default="sweeps/mismatch_mc.yaml")
@@ -142,12 +170,13 @@ def main() -> None:
     steps = args.physics_steps or max(1, total // args.physics_n)
     seconds: dict[Path, list[float]] = {r: [] for r in roots}
     fractions: list[float] = []
-    physics = [physics_rate(sweep_file, args.physics_n, steps)]
+    physics = [physics_rate(sweep_file, args.physics_n, steps, args.workers)]
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
         for root in roots:
-            seconds[root].append(time_sweep(root, sweep_file, args.workers))
-            physics.append(physics_rate(sweep_file, args.physics_n, steps))
+            seconds[root].append(time_sweep(root, sweep_file_of(root, args.sweep),
+                                            args.workers))
+            physics.append(physics_rate(sweep_file, args.physics_n, steps, args.workers))
             if root == HERE:  # against the mean of the physics just before and after it
                 fractions.append(total / seconds[root][-1] / (0.5 * sum(physics[-2:])))
     load1 = os.getloadavg()[0]
@@ -155,8 +184,11 @@ def main() -> None:
     print(f"{args.sweep}: {total:,} robot-steps; --workers {args.workers}; best of "
           f"{args.repeats}; load average {load0:.1f} at the start, {load1:.1f} at the end "
           f"({os.cpu_count()} CPUs)")
-    print(f"physics only, mujoco.batch, N = {args.physics_n}, one thread, {steps} steps: "
-          f"{', '.join(f'{p:,.0f}' for p in physics)} robot-steps/s (in order)")
+    print(f"physics only, mujoco.batch, N = {args.physics_n}, one thread in each of "
+          f"{args.workers} processes at once, {steps} steps: "
+          f"{', '.join(f'{p:,.0f}' for p in physics)} robot-steps/s (in order, summed over "
+          f"the processes); the sweep's physics floor at the fastest {total / phys:.1f} s, "
+          f"at the slowest {total / min(physics):.1f} s")
     print(f"this checkout's fraction of the physics, each against the physics bracketing "
           f"it: {', '.join(f'{f:.3f}' for f in fractions)}; median "
           f"{statistics.median(fractions):.3f}")
@@ -167,9 +199,10 @@ def main() -> None:
               f"{stepped:.1f} s: {built / stepped:.1%} of the stepping")
     for root in roots:
         s = min(seconds[root])
-        print(f"  {root!s:40s} {s:8.1f} s  {total / s:10,.0f} robot-steps/s  "
+        chunk = _chunk(sweep_file_of(root, args.sweep))
+        print(f"  {root!s:40s} {chunk:>10s} {s:8.1f} s  {total / s:10,.0f} robot-steps/s  "
               f"{total / s / phys:5.2f} of the fastest physics  {s / here:5.2f}x this "
-              "checkout's time")
+              f"checkout's time (at most {s * phys / total:.2f}x: its time over the floor)")
 
 
 if __name__ == "__main__":
