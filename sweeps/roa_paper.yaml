@@ -18,7 +18,7 @@ axes:
   - {key: "initial_state.pose[0]", linspace: [-6.0, 6.0, 21]}
   - {key: "initial_state.pose[1]", linspace: [-6.0, 6.0, 21]}
 combine: product
-# One chunk per law, one per worker on 2 workers: each control step costs a chunk a fixed
-# time in numpy calls whatever its size (tools/bench_batch_laws.py --n), so the fewer and
-# larger the chunks, the nearer the sweep runs to the speed of its physics (docs/sweeps.md).
-chunk: 882
+# Four chunks of 441 runs, two of each law: each of 2 workers takes one of each, so both
+# carry the same work, and each control step's fixed cost in numpy calls (whatever a
+# chunk's size: tools/bench_batch_laws.py --n) is spread over 441 robots (docs/sweeps.md).
+chunk: 441
