@@ -15,9 +15,9 @@ speed-up against another checkout cannot exceed that checkout's time over the fl
 
 This machine's speed drifts by tens of per cent over minutes (a shared VM), so each timing
 of a sweep is bracketed by a physics measurement before and after it, and its fraction is
-taken against their mean; ``--physics-steps 0`` makes each physics measurement as long as
-the sweep's own robot-steps (the same window of the machine's drift). Every round's
-fraction is printed, and the median.
+taken against their mean; ``--physics-steps 0`` makes each physics measurement step the
+sweep's own robot-steps, shared by its W processes (the same window of the machine's
+drift). Every round's fraction is printed, and the median.
 
 ``--build N`` also measures, in this process, what building one chunk of the sweep's
 first N runs costs (scenarios, laws, the compiled model: ``robots_from_scenarios``)
@@ -160,14 +160,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--physics-n", type=int, default=256)
     ap.add_argument("--physics-steps", type=int, default=2000,
-                    help="physics steps of each physics measurement; 0: the sweep's "
-                    "robot-steps / --physics-n")
+                    help="physics steps of each physics process; 0: the sweep's "
+                    "robot-steps / (--physics-n x --workers)")
     ap.add_argument("--build", type=int, default=0, metavar="N")
     args = ap.parse_args()
     sweep_file = str((HERE / args.sweep).resolve())
     roots = [HERE, *(r.resolve() for r in args.roots)]
     total = robot_steps(sweep_file)
-    steps = args.physics_steps or max(1, total // args.physics_n)
+    steps = args.physics_steps or max(1, total // (args.physics_n * args.workers))
     seconds: dict[Path, list[float]] = {r: [] for r in roots}
     fractions: list[float] = []
     physics = [physics_rate(sweep_file, args.physics_n, steps, args.workers)]
