@@ -115,13 +115,11 @@ def physics_rate(sweep_file: str, n: int, steps: int, processes: int) -> float:
     procs = [subprocess.Popen([sys.executable, "-c", _BOOT.format(body=_PHYSICS), str(HERE),
                                sweep_file, str(n), str(steps)], stdout=subprocess.PIPE,
                               text=True, cwd=HERE) for _ in range(processes)]
-    rates = []
-    for proc in procs:
-        out, _ = proc.communicate()
-        if proc.returncode != 0:
-            raise SystemExit(f"the physics measurement failed (exit {proc.returncode})")
-        rates.append(float(out.strip().splitlines()[-1]))
-    return sum(rates)
+    outs = [proc.communicate()[0] for proc in procs]  # every process waited for
+    failed = [proc.returncode for proc in procs if proc.returncode != 0]
+    if failed:
+        raise SystemExit(f"the physics measurement failed (exit {failed[0]})")
+    return sum(float(out.strip().splitlines()[-1]) for out in outs)
 
 
 def build_share(sweep_file: str, n: int) -> tuple[float, float]:
@@ -166,10 +164,13 @@ def main() -> None:
     args = ap.parse_args()
     sweep_file = str((HERE / args.sweep).resolve())
     roots = [HERE, *(r.resolve() for r in args.roots)]
+    for root in roots:
+        if not (root / "nh_mj").is_dir():
+            raise SystemExit(f"--roots: {root} is not a checkout of nh-mj (no nh_mj/ in it)")
     total = robot_steps(sweep_file)
     steps = args.physics_steps or max(1, total // (args.physics_n * args.workers))
     seconds: dict[Path, list[float]] = {r: [] for r in roots}
-    fractions: list[float] = []
+    fractions: dict[Path, list[float]] = {r: [] for r in roots}
     physics = [physics_rate(sweep_file, args.physics_n, steps, args.workers)]
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
@@ -177,8 +178,8 @@ def main() -> None:
             seconds[root].append(time_sweep(root, sweep_file_of(root, args.sweep),
                                             args.workers))
             physics.append(physics_rate(sweep_file, args.physics_n, steps, args.workers))
-            if root == HERE:  # against the mean of the physics just before and after it
-                fractions.append(total / seconds[root][-1] / (0.5 * sum(physics[-2:])))
+            # against the mean of the physics just before and after it
+            fractions[root].append(total / seconds[root][-1] / (0.5 * sum(physics[-2:])))
     load1 = os.getloadavg()[0]
     phys = max(physics)
     print(f"{args.sweep}: {total:,} robot-steps; --workers {args.workers}; best of "
@@ -190,8 +191,8 @@ def main() -> None:
           f"the processes); the sweep's physics floor at the fastest {total / phys:.1f} s, "
           f"at the slowest {total / min(physics):.1f} s")
     print(f"this checkout's fraction of the physics, each against the physics bracketing "
-          f"it: {', '.join(f'{f:.3f}' for f in fractions)}; median "
-          f"{statistics.median(fractions):.3f}")
+          f"it: {', '.join(f'{f:.3f}' for f in fractions[HERE])}; median "
+          f"{statistics.median(fractions[HERE]):.3f}")
     here = min(seconds[HERE])
     if args.build:
         built, stepped = build_share(sweep_file, args.build)
@@ -201,7 +202,9 @@ def main() -> None:
         s = min(seconds[root])
         chunk = _chunk(sweep_file_of(root, args.sweep))
         print(f"  {root!s:40s} {chunk:>10s} {s:8.1f} s  {total / s:10,.0f} robot-steps/s  "
-              f"{total / s / phys:5.2f} of the fastest physics  {s / here:5.2f}x this "
+              f"{total / s / phys:5.2f} of the fastest physics, "
+              f"{statistics.median(fractions[root]):5.3f} of the bracketing one (median)  "
+              f"{s / here:5.2f}x this "
               f"checkout's time (at most {s * phys / total:.2f}x: its time over the floor)")
 
 
